@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.evolve._objectives import SIGNS, Problem, constraints, masked_edges, strength_objectives
+from mechrec.evolve._objectives import SIGNS, Problem, _constraints, _strengths, masked_edges
 from mechrec.evolve._settings import TABLE1, NSGA2Settings
-from mechrec.evolve._sorting import survival_order
+from mechrec.evolve._sorting import select_best
 
 
 @dataclass(frozen=True)
@@ -36,37 +36,83 @@ class RunResult:
     ranks: np.ndarray
 
 
+_MIX = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0xD6E8FEB86659FD93,
+                 0xFF51AFD7ED558CCD, 0xC4CEB9FE1A85EC53, 0x94D049BB133111EB, 0xBF58476D1CE4E5B9], dtype=np.uint64)
+
+
+def packed_genomes(canon: np.ndarray) -> np.ndarray:
+    """Canonical genomes ``(P, L)`` bool as ``(P, W)`` uint64 words (W = ceil(L / 64))."""
+    b = np.packbits(canon, axis=1)
+    words = np.zeros((len(b), -(-b.shape[1] // 8) * 8), dtype=np.uint8)
+    words[:, : b.shape[1]] = b
+    return words.view(np.uint64)
+
+
+def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Distinct rows of ``(P, W)`` words: ``first`` index of each, ``inverse`` and a key per distinct row.
+
+    One word is its own key; longer rows are hashed to one word and the grouping is
+    checked against the words themselves, so it is exact: on a hash collision the
+    rows are grouped by their bytes instead and the keys are None.
+    """
+    if words.shape[1] == 1:
+        keys, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
+        return first, inverse.ravel(), keys
+    mix = np.resize(_MIX, words.shape[1])
+    hashed = (words * mix).sum(axis=1, dtype=np.uint64)
+    hashed ^= hashed >> np.uint64(29)
+    keys, first, inverse = np.unique(hashed, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    if np.array_equal(words[first][inverse], words):
+        return first, inverse, keys
+    rows = np.ascontiguousarray(words).view(np.dtype((np.void, 8 * words.shape[1]))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    return first, inverse.ravel(), None
+
+
 class ConstraintMemo:
     """The constraints of every genome seen in a run, looked up by its masked bits.
 
     Constraints depend only on the masked genome (not on the noisy strengths), and
-    late in a run most offspring repeat a genome seen before; those are looked up
-    (exactly, by the packed bits, in a sorted array) instead of recomputed.
+    many offspring repeat a genome seen before (always so for the survivors); those
+    are looked up (exactly: by a key of the packed bits in a sorted array, checked
+    against the stored bits) instead of recomputed.
     """
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.keys = None
+        self.keys = np.zeros(0, dtype=np.uint64)
+        self.words = None
         self.values = np.zeros((0, 4), dtype=bool)
 
-    def __call__(self, pop: np.ndarray) -> np.ndarray:
-        active, edges = masked_edges(pop, self.problem.n)
-        packed = np.ascontiguousarray(np.packbits(np.concatenate([active, edges], axis=1), axis=1))
-        keys = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
-        uniq, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-        if self.keys is None:
-            self.keys = uniq[:0]
-        pos = np.searchsorted(self.keys, uniq)
+    def lookup(self, canon: np.ndarray, words: np.ndarray, keys: np.ndarray | None) -> np.ndarray:
+        """Constraints ``(U, 4)`` of distinct canonical genomes with their words and keys (:func:`distinct_rows`)."""
+        if keys is None:  # a hash collision: compute, do not store
+            return _constraints(canon[:, : self.problem.n], canon[:, self.problem.n :], self.problem)
+        if self.words is None:
+            self.words = words[:0]
+        pos = np.searchsorted(self.keys, keys)
         found = pos < len(self.keys)
-        found[found] = self.keys[pos[found]] == uniq[found]
-        values = np.empty((len(uniq), 4), dtype=bool)
+        found[found] = self.keys[pos[found]] == keys[found]
+        stored = found.copy()
+        found[found] = (self.words[pos[found]] == words[found]).all(axis=1)
+        values = np.empty((len(keys), 4), dtype=bool)
         values[found] = self.values[pos[found]]
         new = ~found
         if new.any():
-            values[new] = constraints(pop[first[new]], self.problem)
-            self.keys = np.insert(self.keys, pos[new], uniq[new])
-            self.values = np.insert(self.values, pos[new], values[new], axis=0)
-        return values[inverse.ravel()]
+            values[new] = _constraints(canon[new, : self.problem.n], canon[new, self.problem.n :], self.problem)
+            add = ~stored  # keys already stored for other bits (a collision) are not stored twice
+            self.keys = np.insert(self.keys, pos[add], keys[add])
+            self.words = np.insert(self.words, pos[add], words[add], axis=0)
+            self.values = np.insert(self.values, pos[add], values[add], axis=0)
+        return values
+
+    def __call__(self, pop: np.ndarray) -> np.ndarray:
+        """Constraints ``(P, 4)`` of any population (raw genomes)."""
+        canon = np.concatenate(masked_edges(pop, self.problem.n), axis=1)
+        words = packed_genomes(canon)
+        first, inverse, keys = distinct_rows(words)
+        return self.lookup(canon[first], words[first], keys)[inverse]
 
 
 def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
@@ -76,11 +122,43 @@ def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
     return sj + rng.normal(0.0, sigma, sj.shape), sc + rng.normal(0.0, sigma, sc.shape)
 
 
-def _minimised(pop, satisfied, sj, sc) -> np.ndarray:
-    f = np.empty((len(pop), 5))
-    f[:, :4] = strength_objectives(pop, sj, sc)
+def _minimised(canon, n, satisfied, sj, sc) -> np.ndarray:
+    f = np.empty((len(canon), 5))
+    f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc)
     f[:, 4] = satisfied.mean(axis=1)
     return f * SIGNS
+
+
+class _Evaluated:
+    """A population with its canonical genomes, packed words and constraints."""
+
+    def __init__(self, pop, canon, words, sat):
+        self.pop, self.canon, self.words, self.sat = pop, canon, words, sat
+
+    @classmethod
+    def of(cls, pop, n):
+        canon = np.concatenate(masked_edges(pop, n), axis=1)
+        return cls(pop, canon, packed_genomes(canon), None)
+
+    def __add__(self, other):
+        return _Evaluated(*(np.concatenate([a, b]) for a, b in zip(
+            (self.pop, self.canon, self.words), (other.pop, other.canon, other.words), strict=True)), None)
+
+    def take(self, index, sat):
+        return _Evaluated(self.pop[index], self.canon[index], self.words[index], sat)
+
+
+def _survivors(group: _Evaluated, mu: int, memo: ConstraintMemo, problem: Problem, sigma: float, rng):
+    """The best ``mu`` of ``group`` under freshly noised strengths, best first, with their fronts.
+
+    Distinct genomes are evaluated and ranked once; crowding is over everyone.
+    """
+    first, inverse, keys = distinct_rows(group.words)
+    canon = group.canon[first]
+    sat = memo.lookup(canon, group.words[first], keys)
+    f = _minimised(canon, problem.n, sat, *_noisy(problem, sigma, rng))
+    keep, ranks = select_best(f, mu, inverse=inverse)
+    return group.take(keep, sat[inverse[keep]]), ranks
 
 
 def tournament(mu: int, n_winners: int, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -142,17 +220,11 @@ def nsga2(problem: Problem, *, settings: NSGA2Settings = TABLE1, rng=None, initi
         if initial.shape[1] != length:
             raise ValueError(f"initial genomes have length {initial.shape[1]}, the problem needs {length}")
         pop[: len(initial)] = initial
-    sat = memo(pop)
-    order, ranks, _ = survival_order(_minimised(pop, sat, *_noisy(problem, settings.noise_sigma, rng)))
-    pop, sat, ranks = pop[order], sat[order], ranks[order]
+    current, ranks = _survivors(_Evaluated.of(pop, n), mu, memo, problem, settings.noise_sigma, rng)
     for _ in range(settings.generations):
-        parents = pop[tournament(mu, mu, k, rng)]
+        parents = current.pop[tournament(mu, mu, k, rng)]
         children = uniform_crossover(parents, settings.crossover_probability, rng)
         children = uniform_mutation(children, settings.mutation_probability, settings.mutation, rng)
-        merged = np.concatenate([pop, children])
-        merged_sat = np.concatenate([sat, memo(children)])
-        f = _minimised(merged, merged_sat, *_noisy(problem, settings.noise_sigma, rng))
-        order, all_ranks, _ = survival_order(f)
-        keep = order[:mu]
-        pop, sat, ranks = merged[keep], merged_sat[keep], all_ranks[keep]
-    return RunResult(pop, sat, ranks)
+        merged = current + _Evaluated.of(children, n)
+        current, ranks = _survivors(merged, mu, memo, problem, settings.noise_sigma, rng)
+    return RunResult(current.pop, current.sat, ranks)

@@ -95,10 +95,14 @@ def masked_edges(pop: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
     """The four constraints of §3.2.2 for each individual, ``(P, 4)`` bool (CONSTRAINTS order)."""
+    return _constraints(*masked_edges(pop, problem.n), problem)
+
+
+def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.ndarray:
+    """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
     n = problem.n
     rows, cols = edge_pairs(n)
-    active, edges = masked_edges(pop, n)
-    adj = np.zeros((len(pop), n, n), dtype=bool)
+    adj = np.zeros((len(active), n, n), dtype=bool)
     adj[:, rows, cols] = edges
     adj |= adj.transpose(0, 2, 1)
     bodies = population_bodies(adj)
@@ -106,7 +110,7 @@ def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
     counts = bodies.counts
     flagged = False if problem.ground is None else problem.ground[None, :]
     grounded = active & (counts > 0) & ((counts == 1) | flagged)
-    out = np.empty((len(pop), 4), dtype=bool)
+    out = np.empty((len(active), 4), dtype=bool)
     out[:, 0] = mobility == 1
     out[:, 1] = ~(active & (counts == 0)).any(axis=1)
     out[:, 2] = bodies.n_bodies + grounded.any(axis=1) >= 4
@@ -118,7 +122,8 @@ def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
 def _used_and_unused(mask: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Means of ``values`` over the set and the unset entries of each row of ``mask``."""
     least = values.min() if values.size else 0.0
-    used_sum = mask @ values if mask.shape[1] else np.zeros(len(mask))
+    # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others.
+    used_sum = np.einsum("ij,j->i", mask, values) if mask.shape[1] else np.zeros(len(mask))
     used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used
     unused_sum = values.sum() - used_sum
@@ -129,9 +134,12 @@ def _used_and_unused(mask: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, 
 
 def strength_objectives(pop: np.ndarray, joint_strength: np.ndarray, connection_strength: np.ndarray) -> np.ndarray:
     """f1..f4 of every individual, ``(P, 4)`` float (paper orientation)."""
-    n = len(joint_strength)
-    active, edges = masked_edges(pop, n)
-    out = np.empty((len(pop), 4))
+    return _strengths(*masked_edges(pop, len(joint_strength)), joint_strength, connection_strength)
+
+
+def _strengths(active, edges, joint_strength, connection_strength) -> np.ndarray:
+    """:func:`strength_objectives` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
+    out = np.empty((len(active), 4))
     out[:, 0], out[:, 2] = _used_and_unused(active, joint_strength)
     out[:, 1], out[:, 3] = _used_and_unused(edges, connection_strength)
     return out

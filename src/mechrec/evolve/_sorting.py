@@ -1,12 +1,17 @@
 """Fast non-dominated sorting and crowding distance (Deb et al. 2002), vectorised.
 
-Ranks come from :func:`moocore.pareto_rank`; the crowding distance is computed for
-all fronts at once with one lexicographic sort per objective.
+Ranks come from :mod:`moocore` (:func:`moocore.pareto_rank`, or front by front with
+:func:`moocore.is_nondominated` when only the first few fronts are needed); the
+crowding distance is computed for all fronts at once with one lexicographic sort
+per objective.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+PEEL_FRONTS = 3
+""":func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
 
 
 def pareto_ranks(f: np.ndarray) -> np.ndarray:
@@ -16,6 +21,36 @@ def pareto_ranks(f: np.ndarray) -> np.ndarray:
     if len(f) == 0:
         return np.zeros(0, dtype=np.int64)
     return np.asarray(moocore.pareto_rank(f), dtype=np.int64)
+
+
+def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | None = None) -> np.ndarray:
+    """Fronts of the points of ``f`` as far as the best ``n_best`` points need, ``(P,)`` int.
+
+    Fronts are exact up to the first front at which at least ``n_best`` points are
+    ranked (point ``i`` counting ``multiplicity[i]`` times, default once); every
+    point beyond it gets that front + 1 (a lower bound of its true front).
+    Cheaper than :func:`pareto_ranks` when few fronts fill ``n_best``: each front is
+    peeled off with :func:`moocore.is_nondominated` (keeping duplicates), at most
+    :data:`PEEL_FRONTS` times, and the rest is ranked in one call.
+    """
+    import moocore
+
+    p = len(f)
+    ranks = np.zeros(p, dtype=np.int64)
+    weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
+    rest = np.arange(p)
+    filled = 0
+    for front in range(PEEL_FRONTS):
+        if filled >= n_best or not len(rest):
+            ranks[rest] = front
+            return ranks
+        nd = moocore.is_nondominated(f[rest], keep_weakly=True)
+        ranks[rest[nd]] = front
+        filled += int(weight[rest[nd]].sum())
+        rest = rest[~nd]
+    if len(rest):
+        ranks[rest] = PEEL_FRONTS + pareto_ranks(f[rest]) if filled < n_best else PEEL_FRONTS
+    return ranks
 
 
 def crowding_distance(f: np.ndarray, ranks: np.ndarray) -> np.ndarray:
@@ -55,3 +90,40 @@ def survival_order(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     crowd = crowding_distance(f, ranks)
     order = np.lexsort((-crowd, ranks))
     return order, ranks, crowd
+
+
+def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``n_best`` indices of :func:`survival_order` and their fronts, computed lazily.
+
+    Only the fronts the best ``n_best`` points need are ranked (:func:`truncated_ranks`)
+    and only those get crowding distances (crowding is per front, so the result is
+    the same as sorting everything).
+
+    Parameters
+    ----------
+    f : (U, M) float ndarray
+        Objectives of the distinct points.
+    n_best : int
+    inverse : (P,) int ndarray, optional
+        The population as indices into ``f`` (duplicates share a row); ranks are
+        computed on the distinct rows, crowding on the whole population, so it equals
+        :func:`survival_order` of ``f[inverse]``. Default: ``f`` is the population.
+
+    Returns
+    -------
+    order : (n_best,) int ndarray
+        Indices into the population, best first.
+    ranks : (n_best,) int ndarray
+    """
+    if inverse is None:
+        ranks = truncated_ranks(f, n_best)
+    else:
+        ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))[inverse]
+        f = f[inverse]
+    if not len(ranks):
+        return np.zeros(0, dtype=np.int64), ranks
+    cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
+    needed = np.flatnonzero(ranks <= cut)
+    crowd = crowding_distance(f[needed], ranks[needed])
+    order = needed[np.lexsort((-crowd, ranks[needed]))][:n_best]
+    return order, ranks[order]

@@ -82,7 +82,7 @@ def decode(pop: np.ndarray, n: int | None = None):
 
 @dataclass(frozen=True)
 class PopulationBodies:
-    """Maximal cliques of every individual, flat.
+    """Maximal cliques of every individual, flat (in no particular order).
 
     ``owner[c]`` is the individual of clique ``c`` and ``mask[c]`` its joints as a
     bit mask (bit i = joint i). ``n_bodies`` is (P,), ``counts`` (P, N): the number
@@ -95,52 +95,64 @@ class PopulationBodies:
     counts: np.ndarray
 
 
+def neighbour_masks(adj: np.ndarray) -> np.ndarray:
+    """Neighbours of each joint as a bit mask, ``(P, N)`` int64 from ``(P, N, N)`` bool."""
+    p, n = adj.shape[:2]
+    packed = np.packbits(adj, axis=2, bitorder="little")
+    words = np.zeros((p, n, 8), dtype=np.uint8)
+    words[:, :, : packed.shape[2]] = packed
+    return words.view("<u8")[..., 0].astype(np.int64)
+
+
 def population_bodies(adj: np.ndarray) -> PopulationBodies:
     """Maximal cliques of size >= 2 of each adjacency matrix, vectorised.
 
     Cliques grow one joint at a time from the edges, each extended only by joints
     above its largest member, so each clique is generated once; a clique is
-    maximal when no joint is adjacent to all its members.
+    maximal when no joint is adjacent to all its members. Every level is expanded
+    by peeling the lowest candidate bit off all cliques at once (at most N passes
+    over the shrinking set of cliques that still have candidates).
     """
     adj = np.asarray(adj, dtype=bool)
     p, n = adj.shape[:2]
     if n > 62:
         raise ValueError("population_bodies supports at most 62 joints")
     weights = np.left_shift(np.int64(1), np.arange(n, dtype=np.int64))
-    nbr = (adj.astype(np.int64) * weights).sum(axis=2)  # (P, N) neighbour masks
+    nbr = neighbour_masks(adj).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
     rows, cols = edge_pairs(n)
     ind, e = np.nonzero(adj[:, rows, cols])
-    a, b = rows[e], cols[e]
     owner = ind.astype(np.int64)
-    mask = weights[a] | weights[b]
-    cand = nbr[owner, a] & nbr[owner, b]
-    top = b.astype(np.int64)
+    base = owner * n
+    mask = weights[rows[e]] | weights[cols[e]]
+    cand = nbr[base + rows[e]] & nbr[base + cols[e]]
+    top = cols[e].astype(np.int64)
     out_owner, out_mask = [], []
     while len(owner):
         maximal = cand == 0
         out_owner.append(owner[maximal])
         out_mask.append(mask[maximal])
-        grow_owner, grow_mask, grow_cand, grow_top = [], [], [], []
-        for v in range(n):
-            sel = ((cand >> v) & 1).astype(bool) & (top < v)
-            if sel.any():
-                o = owner[sel]
-                grow_owner.append(o)
-                grow_mask.append(mask[sel] | weights[v])
-                grow_cand.append(cand[sel] & nbr[o, v])
-                grow_top.append(np.full(len(o), v, dtype=np.int64))
-        if not grow_owner:
+        grow = cand & -(weights[top] << 1)  # common neighbours above the largest member
+        keep = np.flatnonzero(grow)
+        if not len(keep):
             break
-        owner = np.concatenate(grow_owner)
-        mask = np.concatenate(grow_mask)
-        cand = np.concatenate(grow_cand)
-        top = np.concatenate(grow_top)
+        owner, mask, cand, grow = owner[keep], mask[keep], cand[keep], grow[keep]
+        parts = []
+        idx = np.arange(len(grow))
+        while len(idx):
+            low = grow & -grow
+            v = np.bitwise_count(low - 1).astype(np.int64)
+            o = owner[idx]
+            parts.append((o, mask[idx] | low, cand[idx] & nbr[o * n + v], v))
+            grow ^= low
+            more = np.flatnonzero(grow)
+            grow, idx = grow[more], idx[more]
+        owner, mask, cand, top = (np.concatenate(x) for x in zip(*parts, strict=True))
     owner = np.concatenate(out_owner) if out_owner else np.zeros(0, np.int64)
     mask = np.concatenate(out_mask) if out_mask else np.zeros(0, np.int64)
     n_bodies = np.bincount(owner, minlength=p)
-    members = ((mask[:, None] >> np.arange(n)) & 1).astype(np.int64)
-    counts = np.zeros((p, n), dtype=np.int64)
-    np.add.at(counts, owner, members)
+    counts = np.empty((p, n), dtype=np.int64)
+    for v in range(n):
+        counts[:, v] = np.bincount(owner, weights=(mask >> v) & 1, minlength=p)
     return PopulationBodies(owner, mask, n_bodies, counts)
 
 

@@ -1,0 +1,75 @@
+"""The lazy survival step (distinct genomes, truncated fronts) equals sorting everything."""
+
+import numpy as np
+import pytest
+
+from mechrec.evolve import Problem, constraints, survival_order
+from mechrec.evolve._nsga2 import ConstraintMemo, distinct_rows, packed_genomes
+from mechrec.evolve._sorting import PEEL_FRONTS, select_best, truncated_ranks
+from mechrec.model import genome_length
+
+
+def _objectives_with_duplicates(rng, p, distinct):
+    """Integer-valued objectives (many ties and equal rows), as in a converged population."""
+    f = rng.integers(0, 6, size=(distinct, 5)).astype(float)
+    return f, rng.permutation(np.r_[np.arange(distinct), rng.integers(0, distinct, size=p - distinct)])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_select_best_equals_full_survival_order(seed):
+    rng = np.random.default_rng(seed)
+    f, inverse = _objectives_with_duplicates(rng, 400, 150)
+    order, ranks, _ = survival_order(f[inverse])
+    for n_best in (1, 37, 200, 400):
+        best, best_ranks = select_best(f, n_best, inverse=inverse)
+        assert best.tolist() == order[:n_best].tolist()
+        assert best_ranks.tolist() == ranks[order[:n_best]].tolist()
+    best, _ = select_best(f[inverse], 200)
+    assert best.tolist() == order[:200].tolist()
+
+
+def test_truncated_ranks_are_exact_where_needed():
+    rng = np.random.default_rng(7)
+    f = rng.random((300, 3))
+    full = survival_order(f)[1]
+    for n_best in (5, 60, 300):
+        cut = np.sort(full)[n_best - 1]
+        ranks = truncated_ranks(f, n_best)
+        exact = full <= cut
+        assert (ranks[exact] == full[exact]).all()
+        assert (ranks[~exact] == cut + 1).all() or cut + 1 > PEEL_FRONTS
+        assert (ranks[~exact] > cut).all()
+
+
+def test_distinct_rows_are_exact_even_on_a_hash_collision():
+    rng = np.random.default_rng(0)
+    canon = rng.random((500, 130)) < 0.5
+    canon[250:] = canon[:250]
+    words = packed_genomes(canon)
+    first, inverse, keys = distinct_rows(words)
+    assert len(first) == 250 and keys is not None
+    assert np.array_equal(words[first][inverse], words)
+    # two different rows whose hashes collide: words (a, 0) and (0, b) with a * m0 == b * m1 mod 2**64
+    from mechrec.evolve._nsga2 import _MIX
+
+    a = np.uint64(3)
+    b = np.uint64((int(a) * int(_MIX[0]) * pow(int(_MIX[1]), -1, 2**64)) % 2**64)
+    clash = np.array([[a, 0], [0, b], [a, 0]], dtype=np.uint64)
+    first, inverse, keys = distinct_rows(clash)
+    assert keys is None and len(first) == 2 and inverse.tolist() == [inverse[0], inverse[1], inverse[0]]
+    assert inverse[0] != inverse[1]
+
+
+def test_constraint_memo_matches_direct_constraints():
+    rng = np.random.default_rng(3)
+    n = 7
+    rows, cols = np.triu_indices(n, 1)
+    pos = rng.uniform(0, 400, size=(n, 2))
+    close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
+    problem = Problem(rng.random(n), rng.random(len(rows)), close)
+    memo = ConstraintMemo(problem)
+    for _ in range(3):
+        pop = rng.random((300, genome_length(n))) < 0.5
+        pop[150:] = pop[:150]
+        assert np.array_equal(memo(pop), constraints(pop, problem))
+    assert 0 < len(memo.keys) <= 450
