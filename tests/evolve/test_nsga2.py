@@ -7,9 +7,11 @@ from mechrec.evolve import (
     TABLE1,
     NSGA2Settings,
     Problem,
+    bernoulli_mask,
     crowding_distance,
     nsga2,
     pareto_ranks,
+    random_bits,
     survival_order,
     tournament,
     uniform_crossover,
@@ -71,6 +73,19 @@ def test_mutation_rate(mode, rate):
     pop = np.zeros((2000, 50), bool)
     out = uniform_mutation(pop, 0.1, mode, rng)
     assert out.mean() == pytest.approx(rate, abs=0.005)
+
+
+def test_bernoulli_mask_and_random_bits():
+    rng = np.random.default_rng(4)
+    assert not bernoulli_mask((30, 7), 0.0, rng).any() and bernoulli_mask((30, 7), 1.0, rng).all()
+    for p in (0.001, 0.05, 0.5, 0.9):
+        m = bernoulli_mask((400, 250), p, rng)
+        assert m.shape == (400, 250) and m.mean() == pytest.approx(p, abs=4 * np.sqrt(p * (1 - p) / m.size))
+    # columns and rows alike (no structure from the positions)
+    m = bernoulli_mask((2000, 40), 0.1, rng)
+    assert np.abs(m.mean(axis=0) - 0.1).max() < 0.03 and m.ravel()[-8000:].mean() == pytest.approx(0.1, abs=0.015)
+    bits = random_bits((999, 13), rng)
+    assert bits.dtype == bool and bits.shape == (999, 13) and bits.mean() == pytest.approx(0.5, abs=0.02)
 
 
 def _problem(n=6, seed=0):

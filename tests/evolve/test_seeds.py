@@ -34,8 +34,8 @@ def test_initial_genomes_enter_the_first_population():
     assert np.array_equal(a.population, b.population)
 
 
-# On the Watt six-bar the random start does about as well (over 12 seeds: 10/12 seeded,
-# 8-10/12 random, depending on rounding in the last bit of the objectives), so only the
+# On the Watt six-bar the random start does about as well (over 12 seeds: 10-11/12 seeded,
+# 8-10/12 random, depending on the random stream and the last bit of the objectives), so only the
 # eight-bar (12/12 seeded, 1-2/12 random) is asserted to beat it.
 @pytest.mark.parametrize(("name", "params", "beats_random"),
                          [("watt-ternary-ground", MEDIUM, False), ("eight-bar-01", CLEAN, True)])

@@ -25,7 +25,15 @@ reference it is validated against, :func:`pymoo_nsga2` (pymoo's NSGA2 set up as
 Table 1) with :func:`hypervolume`.
 """
 
-from mechrec.evolve._nsga2 import RunResult, nsga2, tournament, uniform_crossover, uniform_mutation
+from mechrec.evolve._nsga2 import (
+    RunResult,
+    bernoulli_mask,
+    nsga2,
+    random_bits,
+    tournament,
+    uniform_crossover,
+    uniform_mutation,
+)
 from mechrec.evolve._objectives import (
     OBJECTIVES,
     SIGNS,
@@ -49,6 +57,7 @@ __all__ = [
     "NSGA2Settings",
     "Problem",
     "RunResult",
+    "bernoulli_mask",
     "canonical",
     "constraints",
     "crowding_distance",
@@ -61,6 +70,7 @@ __all__ = [
     "optimise",
     "pareto_ranks",
     "pymoo_nsga2",
+    "random_bits",
     "rank_feasible",
     "recognize",
     "strength_objectives",

@@ -172,23 +172,57 @@ def tournament(mu: int, n_winners: int, k: int, rng: np.random.Generator) -> np.
     return np.minimum((mu * (1.0 - u ** (1.0 / k))).astype(np.int64), mu - 1)
 
 
+def random_bits(shape, rng: np.random.Generator) -> np.ndarray:
+    """Independent fair bits of ``shape``, bool: eight from each random byte."""
+    size = int(np.prod(shape))
+    raw = rng.integers(0, 256, size=-(-size // 8), dtype=np.uint8)
+    return np.unpackbits(raw, count=size).view(bool).reshape(shape)
+
+
+def bernoulli_mask(shape, probability: float, rng: np.random.Generator) -> np.ndarray:
+    """Independent bits of ``shape`` that are 1 with ``probability``, bool.
+
+    The positions of the ones are drawn as the running sum of geometric gaps (the
+    waiting times of a Bernoulli process), so the cost grows with the number of
+    ones, not of bits.
+    """
+    size = int(np.prod(shape))
+    out = np.zeros(size, dtype=bool)
+    if probability >= 1.0:
+        out[:] = True
+    elif probability > 0.0 and size:
+        last = -1
+        while last < size:
+            expected = (size - last) * probability
+            chunk = int(expected + 6.0 * np.sqrt(expected) + 16)
+            positions = last + np.cumsum(rng.geometric(probability, size=chunk))
+            out[positions[positions < size]] = True
+            last = int(positions[-1])
+    return out.reshape(shape)
+
+
 def uniform_crossover(parents: np.ndarray, probability: float, rng: np.random.Generator) -> np.ndarray:
-    """Children of consecutive parent pairs; each pair recombines with ``probability``."""
+    """Children of consecutive parent pairs; each pair recombines with ``probability``.
+
+    A recombined pair exchanges each bit with probability 1/2 (uniform crossover).
+    """
     a, b = parents[0::2], parents[1::2]
-    swap = rng.random(a.shape, dtype=np.float32) < 0.5
+    swap = random_bits(a.shape, rng)
     swap &= (rng.random(len(a)) < probability)[:, None]
+    swap &= a ^ b  # where the parents agree an exchange changes nothing
     children = np.empty_like(parents)
-    children[0::2] = np.where(swap, b, a)
-    children[1::2] = np.where(swap, a, b)
+    children[0::2] = a ^ swap
+    children[1::2] = b ^ swap
     return children
 
 
 def uniform_mutation(pop: np.ndarray, probability: float, mode: str, rng: np.random.Generator) -> np.ndarray:
-    """Per-bit uniform mutation: redraw (or flip) each bit with ``probability``."""
-    hit = rng.random(pop.shape, dtype=np.float32) < probability
-    if mode == "flip":
-        return pop ^ hit
-    return np.where(hit, rng.random(pop.shape, dtype=np.float32) < 0.5, pop)
+    """Per-bit uniform mutation: redraw (or flip) each bit with ``probability``.
+
+    A redrawn bit is a fair coin, so it changes with probability 1/2: 'redraw'
+    flips each bit independently with ``probability / 2``, 'flip' with ``probability``.
+    """
+    return pop ^ bernoulli_mask(pop.shape, probability if mode == "flip" else probability / 2, rng)
 
 
 def nsga2(problem: Problem, *, settings: NSGA2Settings = TABLE1, rng=None, initial=None) -> RunResult:

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.model import edge_pairs, population_bodies, population_kutzbach
+from mechrec.model import edge_pairs, population_kutzbach
+from mechrec.model._genome import edge_bodies
 
 OBJECTIVES = ("f1", "f2", "f3", "f4", "f5")
 SIGNS = np.array([-1.0, -1.0, 1.0, 1.0, -1.0])
@@ -102,10 +103,7 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
     n = problem.n
     rows, cols = edge_pairs(n)
-    adj = np.zeros((len(active), n, n), dtype=bool)
-    adj[:, rows, cols] = edges
-    adj |= adj.transpose(0, 2, 1)
-    bodies = population_bodies(adj)
+    bodies = edge_bodies(edges, n)
     mobility = population_kutzbach(active, bodies, problem.ground)
     counts = bodies.counts
     flagged = False if problem.ground is None else problem.ground[None, :]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-PEEL_FRONTS = 3
+PEEL_FRONTS = 8
 """:func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
 
 

@@ -95,17 +95,55 @@ class PopulationBodies:
     counts: np.ndarray
 
 
-def neighbour_masks(adj: np.ndarray) -> np.ndarray:
-    """Neighbours of each joint as a bit mask, ``(P, N)`` int64 from ``(P, N, N)`` bool."""
-    p, n = adj.shape[:2]
+@lru_cache(maxsize=64)
+def _pair_index(n: int) -> np.ndarray:
+    """``(N, N)`` index of the edge bit of each pair, ``E`` (a zero column) on the diagonal."""
+    rows, cols = edge_pairs(n)
+    index = np.full((n, n), len(rows), dtype=np.intp)
+    index[rows, cols] = index[cols, rows] = np.arange(len(rows))
+    index.setflags(write=False)
+    return index
+
+
+def neighbour_masks(edges: np.ndarray, n: int) -> np.ndarray:
+    """Neighbours of each joint as a bit mask (bit j = joint j), ``(P, N)`` int64 from ``(P, E)`` edge bits."""
+    p = len(edges)
+    padded = np.zeros((p, edges.shape[1] + 1), dtype=bool)
+    padded[:, :-1] = edges
+    adj = np.take(padded, _pair_index(n), axis=1)  # (P, N, N)
     packed = np.packbits(adj, axis=2, bitorder="little")
     words = np.zeros((p, n, 8), dtype=np.uint8)
     words[:, :, : packed.shape[2]] = packed
     return words.view("<u8")[..., 0].astype(np.int64)
 
 
+def _set_bits(owner: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every (owner, bit index) pair of the set bits of ``mask``."""
+    owners, bits = [], []
+    while len(mask):
+        low = mask & -mask
+        owners.append(owner)
+        bits.append(np.bitwise_count(low - 1).astype(np.int64))
+        mask = mask ^ low
+        more = np.flatnonzero(mask)
+        owner, mask = owner[more], mask[more]
+    if not owners:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(owners), np.concatenate(bits)
+
+
 def population_bodies(adj: np.ndarray) -> PopulationBodies:
-    """Maximal cliques of size >= 2 of each adjacency matrix, vectorised.
+    """Maximal cliques of size >= 2 of each adjacency matrix ``(P, N, N)``, vectorised.
+
+    See :func:`edge_bodies` (the same from the genome's edge bits).
+    """
+    adj = np.asarray(adj, dtype=bool)
+    rows, cols = edge_pairs(adj.shape[1])
+    return edge_bodies(adj[:, rows, cols], adj.shape[1])
+
+
+def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
+    """Maximal cliques of size >= 2 of each graph given by its edge bits ``(P, E)`` (genome order).
 
     Cliques grow one joint at a time from the edges, each extended only by joints
     above its largest member, so each clique is generated once; a clique is
@@ -113,19 +151,20 @@ def population_bodies(adj: np.ndarray) -> PopulationBodies:
     by peeling the lowest candidate bit off all cliques at once (at most N passes
     over the shrinking set of cliques that still have candidates).
     """
-    adj = np.asarray(adj, dtype=bool)
-    p, n = adj.shape[:2]
+    edges = np.asarray(edges, dtype=bool)
+    p = len(edges)
     if n > 62:
         raise ValueError("population_bodies supports at most 62 joints")
     weights = np.left_shift(np.int64(1), np.arange(n, dtype=np.int64))
-    nbr = neighbour_masks(adj).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
+    nbr = neighbour_masks(edges, n).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
     rows, cols = edge_pairs(n)
-    ind, e = np.nonzero(adj[:, rows, cols])
+    ind, e = np.nonzero(edges)
     owner = ind.astype(np.int64)
     base = owner * n
-    mask = weights[rows[e]] | weights[cols[e]]
-    cand = nbr[base + rows[e]] & nbr[base + cols[e]]
-    top = cols[e].astype(np.int64)
+    a, b = rows[e], cols[e]
+    mask = weights[a] | weights[b]
+    cand = nbr[base + a] & nbr[base + b]
+    top = b.astype(np.int64)
     out_owner, out_mask = [], []
     while len(owner):
         maximal = cand == 0
@@ -150,9 +189,8 @@ def population_bodies(adj: np.ndarray) -> PopulationBodies:
     owner = np.concatenate(out_owner) if out_owner else np.zeros(0, np.int64)
     mask = np.concatenate(out_mask) if out_mask else np.zeros(0, np.int64)
     n_bodies = np.bincount(owner, minlength=p)
-    counts = np.empty((p, n), dtype=np.int64)
-    for v in range(n):
-        counts[:, v] = np.bincount(owner, weights=(mask >> v) & 1, minlength=p)
+    member_owner, member = _set_bits(owner, mask)
+    counts = np.bincount(member_owner * n + member, minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
     return PopulationBodies(owner, mask, n_bodies, counts)
 
 
