@@ -99,8 +99,15 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
 
     Seeds are the heat map's local maxima above ``min_strength``; each climbs with a
     flat kernel of radius equal to the pin radius of the level that won at the seed
-    (at least the grid spacing), weighting grid points by their strength. Converged
-    modes closer than the kernel radius are merged, strongest first.
+    (at least the grid spacing), weighting grid points by their strength above
+    ``min_strength``. Converged modes closer than the kernel radius are merged,
+    strongest first.
+
+    The kernel only ever covers a few grid points, so each mode gathers the grid
+    points of a fixed window around it (``(2k + 1)**2`` offsets, ``k`` kernel radii
+    in grid steps) instead of measuring its distance to every positive point: the
+    same result as the all-pairs form, at a cost that grows with the number of
+    modes only.
 
     Returns
     -------
@@ -117,30 +124,49 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
     if not positive.any():
         return empty
     peaks = positive & (hm == maximum_filter(hm, size=3, mode="constant", cval=_FLOOR))
-    gy, gx = np.nonzero(positive)
-    samples = np.column_stack([heat.xs[gx], heat.ys[gy]])  # (S, 2)
-    weights = hm[gy, gx].astype(np.float64) - min_strength
     py, px = np.nonzero(peaks)
     modes = np.column_stack([heat.xs[px], heat.ys[py]])  # (M, 2)
     spacing = float(heat.xs[1] - heat.xs[0]) if len(heat.xs) > 1 else 1.0
     band = np.maximum(heat.radius[heat.level[py, px]], spacing * 1.01)  # (M,)
+    k = int(np.ceil(band.max() / spacing)) + 1
+    off = np.arange(-k, k + 1)
+    weight_map = np.where(positive, hm.astype(np.float64) - min_strength, 0.0)
+    x0, y0 = float(heat.xs[0]), float(heat.ys[0])
+    n_r, n_c = hm.shape
+
+    def window(modes):
+        """Grid points (x, y), weights and heat around each mode, masked to its kernel."""
+        r = np.rint((modes[:, 1] - y0) / spacing).astype(int)[:, None, None] + off[None, :, None]
+        c = np.rint((modes[:, 0] - x0) / spacing).astype(int)[:, None, None] + off[None, None, :]
+        inside = (r >= 0) & (r < n_r) & (c >= 0) & (c < n_c)
+        r, c = np.clip(r, 0, n_r - 1), np.clip(c, 0, n_c - 1)
+        gx, gy = x0 + c * spacing, y0 + r * spacing
+        gx, gy = np.broadcast_to(gx, inside.shape), np.broadcast_to(gy, inside.shape)
+        near = inside & positive[r, c] & ((gx - modes[:, 0, None, None]) ** 2 + (gy - modes[:, 1, None, None]) ** 2
+                                          <= band[:, None, None] ** 2)
+        return gx, gy, np.where(near, weight_map[r, c], 0.0), np.where(near, hm[r, c], -np.inf)
+
     for _ in range(max_iter):
-        d2 = ((modes[:, None, :] - samples[None, :, :]) ** 2).sum(-1)  # (M, S)
-        inside = (d2 <= band[:, None] ** 2) * weights[None, :]
-        total = inside.sum(1)
-        new = np.where(total[:, None] > 0, inside @ samples / np.maximum(total, 1e-12)[:, None], modes)
+        gx, gy, w, _ = window(modes)
+        total = w.sum(axis=(1, 2))
+        mean = np.column_stack([(w * gx).sum(axis=(1, 2)), (w * gy).sum(axis=(1, 2))])
+        mean /= np.maximum(total, 1e-12)[:, None]
+        new = np.where(total[:, None] > 0, mean, modes)
         moved = np.abs(new - modes).max()
         modes = new
         if moved < tol:
             break
-    d2 = ((modes[:, None, :] - samples[None, :, :]) ** 2).sum(-1)
-    near = d2 <= band[:, None] ** 2
-    strength = np.where(near, hm[gy, gx][None, :], -np.inf).max(1)
+    strength = window(modes)[3].max(axis=(1, 2))
     order = np.argsort(-strength, kind="stable")
+    modes, strength, band = modes[order], strength[order], band[order]
+    dist = np.hypot(*(modes[:, None, :] - modes[None, :, :]).transpose(2, 0, 1))
+    reach = np.maximum(band[:, None], band[None, :])
+    suppressed = np.zeros(len(modes), bool)
     keep: list[int] = []
-    for m in order:  # greedy merge, strongest first (a loop over joints)
-        if all(np.hypot(*(modes[m] - modes[k])) > max(band[k], band[m]) for k in keep):
+    for m in range(len(modes)):  # greedy merge, strongest first (a loop over kept joints)
+        if not suppressed[m]:
             keep.append(m)
+            suppressed |= dist[m] <= reach[m]
     keep_arr = np.array(keep, dtype=int)
     strength = strength[keep_arr]
     ok = strength >= min_strength
