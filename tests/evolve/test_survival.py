@@ -73,3 +73,21 @@ def test_constraint_memo_matches_direct_constraints():
         pop[150:] = pop[:150]
         assert np.array_equal(memo(pop), constraints(pop, problem))
     assert 0 < len(memo.keys) <= 450
+
+
+@pytest.mark.parametrize("n", [5, 12, 16])
+def test_bodies_of_dense_and_sparse_graphs_match_networkx(n):
+    import networkx as nx
+
+    from mechrec.model._genome import edge_bodies
+
+    rng = np.random.default_rng(n)
+    rows, cols = np.triu_indices(n, 1)
+    edges = rng.random((60, len(rows))) < rng.uniform(0.1, 0.95, size=(60, 1))
+    bodies = edge_bodies(edges, n)
+    for p in range(len(edges)):
+        g = nx.Graph(list(zip(rows[edges[p]], cols[edges[p]], strict=True)))
+        cliques = [c for c in nx.find_cliques(g) if len(c) >= 2]
+        counts = np.bincount(np.concatenate(cliques), minlength=n) if cliques else np.zeros(n)
+        assert bodies.n_bodies[p] == len(cliques)
+        assert bodies.counts[p].tolist() == counts.tolist()

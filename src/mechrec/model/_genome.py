@@ -147,9 +147,11 @@ def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
 
     Cliques grow one joint at a time from the edges, each extended only by joints
     above its largest member, so each clique is generated once; a clique is
-    maximal when no joint is adjacent to all its members. Every level is expanded
-    by peeling the lowest candidate bit off all cliques at once (at most N passes
-    over the shrinking set of cliques that still have candidates).
+    maximal when no joint is adjacent to all its members. A clique is not grown
+    when a common neighbour below its largest member is adjacent to every joint it
+    could grow by (nothing it grows into can be maximal). Every level is expanded by
+    peeling the lowest candidate bit off all cliques at once (at most N passes over
+    the shrinking set of cliques that still have candidates).
     """
     edges = np.asarray(edges, dtype=bool)
     p = len(edges)
@@ -171,7 +173,12 @@ def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
         out_owner.append(owner[maximal])
         out_mask.append(mask[maximal])
         grow = cand & -(weights[top] << 1)  # common neighbours above the largest member
-        keep = np.flatnonzero(grow)
+        # Prune a clique when a common neighbour below its largest member is adjacent to
+        # every joint it could still grow by: no clique it grows into can be maximal.
+        below = cand ^ grow
+        u = np.bitwise_count((below & -below) - 1).astype(np.int64)
+        covered = (below != 0) & ((grow & ~nbr[owner * n + np.minimum(u, n - 1)]) == 0)
+        keep = np.flatnonzero((grow != 0) & ~covered)
         if not len(keep):
             break
         owner, mask, cand, grow = owner[keep], mask[keep], cand[keep], grow[keep]
