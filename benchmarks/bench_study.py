@@ -3,10 +3,16 @@
 The same seeded sample of study runs is run on an embedded LocalCluster with 1 and
 then 2 single-threaded worker processes (cluster start-up excluded; each worker's
 one-off imports and topology atlas are warmed up first), and the full study's
-duration is extrapolated from the 2-worker rate. The machine's load average is
-printed too: other processes on a shared machine slow both columns.
+duration is extrapolated from each rate. The machine's load average is printed
+too: other processes on a shared machine slow both columns.
 
-Run: ``python benchmarks/bench_study.py [--sample 60] [--seed 0]``
+A second table splits the per-run time (measured inside the worker) by the
+mechanism and precision, i.e. by the number of detections N (μ = 200N, L = N(N+1)/2):
+each of the 12 (mechanism, Pr) cells is 1/12 of the full study, so the mean over
+cells of their mean run time, times 116,640 / workers, is the full study's
+duration on an otherwise idle machine, whatever the sample happened to draw.
+
+Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0]``
 """
 
 from __future__ import annotations
@@ -15,8 +21,6 @@ import argparse
 import os
 import tempfile
 import time
-
-import numpy as np
 
 from mechrec.experiments import ResultStore, dask_client, n_runs, run_batch, run_tasks, study_specs
 
@@ -32,29 +36,43 @@ def warm(_):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sample", type=int, default=60)
+    ap.add_argument("--sample", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--batch-size", type=int, default=5)
     args = ap.parse_args()
     specs = study_specs(args.seed, args.sample)
     print(f"## Study throughput ({len(specs)} sampled runs, seed {args.seed}, batch {args.batch_size})\n")
     print(f"load average before: {os.getloadavg()[0]:.2f}\n")
-    print("| workers | wall (s) | runs/s | full study (116,640 runs) |")
-    print("|---|---|---|---|")
-    seconds = None
+    print("| workers | wall (s) | runs/s | full study (116,640 runs) | load average after |")
+    print("|---|---|---|---|---|")
+    rows = None
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp, dask_client(workers=workers) as client:
             client.run(warm, None)
             start = time.perf_counter()
             run_tasks(run_batch, specs, ResultStore(tmp), batch_size=args.batch_size, client=client, progress=False)
             wall = time.perf_counter() - start
-            if seconds is None:
-                seconds = ResultStore(tmp).read()["seconds"].to_numpy()
+            if rows is None:
+                rows = ResultStore(tmp).read()
         rate = len(specs) / wall
-        print(f"| {workers} | {wall:.1f} | {rate:.2f} | {n_runs() / rate / 3600:.1f} h |", flush=True)
-    print(f"\nload average after: {os.getloadavg()[0]:.2f}; per-run time in the worker: "
-          f"median {np.median(seconds):.2f} s, mean {np.mean(seconds):.2f} s")
+        print(f"| {workers} | {wall:.1f} | {rate:.2f} | {n_runs() / rate / 3600:.1f} h | {os.getloadavg()[0]:.2f} |",
+              flush=True)
 
+    print("\n## Per-run time by cell (1-worker pass, seconds inside the worker)\n")
+    print("| mechanism | Pr | N | runs | median s | mean s | share of the study's time |")
+    print("|---|---|---|---|---|---|---|")
+    cells = rows.groupby(["mechanism", "precision"]).agg(
+        n=("n_detections", "first"), runs=("seconds", "size"), median=("seconds", "median"), mean=("seconds", "mean"))
+    cells = cells.reset_index().sort_values(["n", "mechanism"])
+    total = cells["mean"].sum()
+    for c in cells.itertuples():
+        print(f"| {c.mechanism} | {c.precision} | {c.n} | {c.runs} | {c.median:.3f} | {c.mean:.3f} | "
+              f"{c.mean / total:.0%} |")
+    per_run = cells["mean"].mean()
+    missing = "" if len(cells) == 12 else f" (only {len(cells)} of the 12 cells sampled: biased)"
+    print(f"\ngrid-weighted mean run time {per_run:.3f} s{missing}; full study at that rate: "
+          f"{n_runs() * per_run / 3600:.1f} h on 1 worker, {n_runs() * per_run / 2 / 3600:.1f} h on 2 "
+          f"without contention; per-run median {rows['seconds'].median():.3f} s, mean {rows['seconds'].mean():.3f} s")
 
 if __name__ == "__main__":
     main()

@@ -9,6 +9,15 @@ not depend on the strengths and are computed once per genome.
 
 The population is kept sorted best first, so a tournament winner is simply the
 entrant with the smallest index.
+
+What makes a generation cheap without changing its result: genomes are compared by
+their masked bits, so each distinct hypothesis of the merged population is
+evaluated and ranked once (copies share its objectives and front; crowding is over
+everyone, copies included, as in the plain algorithm); only the fronts that the μ
+survivors reach are ranked and crowded (:func:`mechrec.evolve._sorting.select_best`);
+constraints come from a memo of every genome seen in the run (the survivors always
+hit it). Selection, crossover, mutation and noise use the random stream as
+documented in each operator, so the same seed gives the same run.
 """
 
 from __future__ import annotations
