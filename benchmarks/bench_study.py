@@ -4,7 +4,9 @@ The same seeded sample of study runs is run on an embedded LocalCluster with 1 a
 then 2 single-threaded worker processes (cluster start-up excluded; each worker's
 one-off imports and topology atlas are warmed up first), and the full study's
 duration is extrapolated from each rate. The machine's load average is printed
-too: other processes on a shared machine slow both columns.
+too: other processes on a shared machine slow both columns. The CPU time the
+workers used during each pass (``time.process_time`` in every worker) gives the
+rate the same workers would reach on cores of their own.
 
 A second table splits the per-run time (measured inside the worker) by the
 mechanism and precision, i.e. by the number of detections N (μ = 200N, L = N(N+1)/2):
@@ -12,15 +14,25 @@ each of the 12 (mechanism, Pr) cells is 1/12 of the full study, so the mean over
 cells of their mean run time, times 116,640 / workers, is the full study's
 duration on an otherwise idle machine, whatever the sample happened to draw.
 
-Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0]``
+Dask's nanny starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536``
+(``distributed.nanny.pre-spawn-environ``), which also turns off glibc's adaptive
+mmap threshold: every NumPy temporary above 128 kB is then mapped and unmapped
+afresh, and a six- or eight-bar run spends almost as long in page faults as in
+NumPy. ``--glibc-malloc`` unsets it for the benchmark's cluster (glibc defaults).
+
+Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0] [--glibc-malloc]``
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import tempfile
 import time
+
+import dask
+import distributed  # noqa: F401  (loads its config defaults before dask.config.set overrides one)
 
 from mechrec.experiments import ResultStore, dask_client, n_runs, run_batch, run_tasks, study_specs
 
@@ -34,31 +46,46 @@ def warm(_):
     return True
 
 
+def cpu_seconds():
+    return time.process_time()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sample", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--batch-size", type=int, default=5)
+    ap.add_argument("--glibc-malloc", action="store_true",
+                    help="start the workers without Dask's MALLOC_TRIM_THRESHOLD_ (glibc's defaults)")
     args = ap.parse_args()
+    environ = ({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None} if args.glibc_malloc else {})
     specs = study_specs(args.seed, args.sample)
-    print(f"## Study throughput ({len(specs)} sampled runs, seed {args.seed}, batch {args.batch_size})\n")
+    malloc = "glibc defaults" if args.glibc_malloc else "Dask's MALLOC_TRIM_THRESHOLD_=65536"
+    print(f"## Study throughput ({len(specs)} sampled runs, seed {args.seed}, batch {args.batch_size}, "
+          f"workers with {malloc})\n")
     print(f"load average before: {os.getloadavg()[0]:.2f}\n")
-    print("| workers | wall (s) | runs/s | full study (116,640 runs) | load average after |")
-    print("|---|---|---|---|---|")
+    print("| workers | wall (s) | runs/s | full study (116,640 runs) | worker CPU s per run | "
+          "full study on idle cores | load average after |")
+    print("|---|---|---|---|---|---|---|")
     rows = None
     for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp, dask_client(workers=workers) as client:
+        with contextlib.ExitStack() as stack:
+            tmp = stack.enter_context(tempfile.TemporaryDirectory())
+            stack.enter_context(dask.config.set(environ))
+            client = stack.enter_context(dask_client(workers=workers))
             client.run(warm, None)
+            cpu = client.run(cpu_seconds)
             start = time.perf_counter()
             run_tasks(run_batch, specs, ResultStore(tmp), batch_size=args.batch_size, client=client, progress=False)
             wall = time.perf_counter() - start
+            cpu = sum(after - cpu[w] for w, after in client.run(cpu_seconds).items()) / len(specs)
             if rows is None:
                 rows = ResultStore(tmp).read()
         rate = len(specs) / wall
-        print(f"| {workers} | {wall:.1f} | {rate:.2f} | {n_runs() / rate / 3600:.1f} h | {os.getloadavg()[0]:.2f} |",
-              flush=True)
+        print(f"| {workers} | {wall:.1f} | {rate:.2f} | {n_runs() / rate / 3600:.1f} h | {cpu:.3f} | "
+              f"{n_runs() * cpu / workers / 3600:.1f} h | {os.getloadavg()[0]:.2f} |", flush=True)
 
-    print("\n## Per-run time by cell (1-worker pass, seconds inside the worker)\n")
+    print("\n## Per-run wall time by cell (1-worker pass, seconds inside the worker)\n")
     print("| mechanism | Pr | N | runs | median s | mean s | share of the study's time |")
     print("|---|---|---|---|---|---|---|")
     cells = rows.groupby(["mechanism", "precision"]).agg(
