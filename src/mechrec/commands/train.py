@@ -3,10 +3,13 @@
 Reads the annotated images of DIR (`mechrec synth` output: NNNN.json + NNNN.png),
 or those a split file lists, samples positive windows on the joints in six
 orientations and random non-overlapping negatives, fits a linear SVM (C = 0.01),
-mines hard negatives, refits, and writes an .npz model (no pickles). The same
-data and seed give the same model. The shipped model was trained with
+mines hard negatives and refits (the first stage, the paper's); then trains the
+second stage, boosted trees that verify and re-centre the first stage's candidates
+from the pin's shape (--no-second-stage to skip it). Writes an .npz model (no
+pickles). The same data and seed give the same model. The shipped model was
+trained with
 
-  mechrec synth --out /tmp/det-train --n 100 --seed 11
+  mechrec synth --out /tmp/det-train --n 300 --seed 11
   mechrec train --data /tmp/det-train --out src/mechrec/data/detector.npz --seed 0
 """
 
@@ -21,6 +24,8 @@ def configure(p):
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--C", type=float, default=0.01, help="SVM regularisation (default 0.01, the paper's)")
     p.add_argument("--hard-rounds", type=int, default=1, metavar="K", help="rounds of hard-negative mining (default 1)")
+    p.add_argument("--no-second-stage", action="store_true",
+                   help="train the HOG-SVM stage only (the paper's detector)")
     p.add_argument("--force", action="store_true", help="overwrite MODEL.npz if it exists")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -50,11 +55,26 @@ def run(args) -> int:
     argv = ["mechrec", "train", *sys.argv[2:]] if len(sys.argv) > 1 and sys.argv[1] == "train" else None
     info = {"command": shlex.join(argv) if argv else None, "seed": args.seed, "n_images": len(images),
             "styles": sorted({im.style for im in images if im.style}), "C": args.C, "hard_rounds": args.hard_rounds}
-    model = train(images, settings=settings, rng=args.seed, progress=not args.no_progress, info=info)
+    import dataclasses
+
+    import numpy as np
+
+    rng = np.random.default_rng(args.seed)
+    model = train(images, settings=settings, rng=rng, progress=not args.no_progress, info=info)
+    if not args.no_second_stage:
+        from mechrec.vision._train_verifier import train_verifier
+
+        try:
+            verifier = train_verifier(images, model, rng=rng, progress=not args.no_progress)
+        except ValueError as exc:
+            raise InputError(f"cannot train the second stage: {exc}", path=args.data) from None
+        model = dataclasses.replace(model, verifier=verifier,
+                                    info={**model.info, "second_stage_shift": verifier.shift})
     tmp = out.with_name(f".{out.name}.tmp.npz")
     model.save(tmp)
     tmp.replace(out)
     size = out.stat().st_size
     print(f"{out}: trained on {len(images)} images, {model.info['joint_windows']} joint and "
-          f"{model.info['ground_windows']} ground windows, {size / 1024:.0f} KB")
+          f"{model.info['ground_windows']} ground windows"
+          f"{'' if model.verifier is None else ', second stage'}, {size / 1024:.0f} KB")
     return 0

@@ -279,7 +279,10 @@ def figure6(path, frame, data_dir, model_path, *, max_images: int = 6) -> None:
 
 def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out=None, model=None,
                scheduler=None, workers: int = 2, batch_size: int = 10, progress: bool = True) -> dict:
-    """Train (unless ``model`` is given), run the study, write the report; returns paths and numbers."""
+    """Train both detector stages (unless ``model`` is given), run the study, write the report.
+
+    Returns paths and numbers.
+    """
     from mechrec.experiments._runner import ResultStore, dask_client, run_tasks
 
     out = Path(out)
@@ -291,8 +294,16 @@ def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out
         from mechrec.vision._data import load_training_image
 
         images = [load_training_image(Path(data_dir) / f"{s}.json") for s in train_stems]
-        detector = train(images, rng=seed, progress=progress,
+        import dataclasses
+
+        import numpy as np
+
+        from mechrec.vision._train_verifier import train_verifier
+
+        rng = np.random.default_rng(seed)
+        detector = train(images, rng=rng, progress=progress,
                          info={"study": "vision", "split": str(split), "held_out": held_out, "seed": seed})
+        detector = dataclasses.replace(detector, verifier=train_verifier(images, detector, rng=rng, progress=progress))
         tmp = out / ".model.tmp.npz"
         detector.save(tmp)
         tmp.replace(model_path)

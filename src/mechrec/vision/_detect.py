@@ -202,7 +202,7 @@ def _ground_strengths(levels: list[Level], heat: HeatMap, xy: np.ndarray, model:
 
 
 def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strength: float = 0.0,
-           return_heat: bool = False):
+           return_heat: bool = False, second_stage: bool = True):
     """Find the joints of a linkage image.
 
     Parameters
@@ -215,6 +215,10 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         Maxima weaker than this are dropped (the paper's rule: 0).
     return_heat : bool
         Also return the :class:`HeatMap` (input-image coordinates).
+    second_stage : bool
+        Verify and re-centre the candidates with the model's second stage
+        (:mod:`mechrec.vision._verify`), when it has one; the strengths are then
+        the second stage's.
 
     Returns
     -------
@@ -233,8 +237,19 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         heat = HeatMap(np.zeros(0), np.zeros(0), np.zeros((0, 0), np.float32), np.zeros((0, 0), int), np.zeros(0))
         return (det, heat) if return_heat else det
     heat = combine(levels, work.shape, cfg.stride)
-    xy, strength, radius = mean_shift_maxima(heat, min_strength=min_strength)
-    ground = _ground_strengths(levels, heat, xy, model)
+    verifier = model.verifier if second_stage else None
+    if verifier is None:
+        xy, strength, radius = mean_shift_maxima(heat, min_strength=min_strength)
+        ground = _ground_strengths(levels, heat, xy, model)
+    else:
+        from mechrec.vision._verify import verify
+
+        xy, strength, radius = mean_shift_maxima(heat, min_strength=verifier.candidate_threshold)
+        ground = _ground_strengths(levels, heat, xy, model)
+        xy, strength, ground, radius = verify(work, xy, strength, ground, radius, verifier,
+                                              ground_at=lambda at: _ground_strengths(levels, heat, at, model))
+        ok = strength >= min_strength
+        xy, strength, ground, radius = xy[ok], strength[ok], ground[ok], radius[ok]
     if shrink < 1:  # report in the caller's pixels (pixel-centre convention)
         xy = (xy + 0.5) / shrink - 0.5
         radius = radius / shrink

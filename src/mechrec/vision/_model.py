@@ -1,7 +1,8 @@
 """Detector settings and the model file (.npz, no pickles).
 
 A model is two weight tensors (joint and ground-pivot windows), their biases, the
-settings they were trained with, and a JSON note of how it was trained. It is saved
+settings they were trained with, a JSON note of how it was trained, and optionally
+the second stage (:mod:`mechrec.vision._verify`: boosted trees as flat arrays). It is saved
 with :func:`numpy.savez_compressed` and loaded with ``allow_pickle=False``, so
 reading a model file never runs code. The package ships one trained model
 (``mechrec/data/detector.npz``), loaded by :func:`default_model`.
@@ -90,6 +91,7 @@ class DetectorModel:
     ground_weights: np.ndarray  # (kg, kg, block, block, orientations)
     ground_bias: float
     info: dict[str, Any] = field(default_factory=dict, compare=False)
+    verifier: Any = field(default=None, compare=False)  # mechrec.vision._verify.Verifier or None
 
     def windows(self) -> dict[str, tuple[np.ndarray, float]]:
         return {"joint": (self.joint_weights, self.joint_bias), "ground": (self.ground_weights, self.ground_bias)}
@@ -109,6 +111,7 @@ class DetectorModel:
                 joint_bias=np.array(self.joint_bias, np.float64),
                 ground_weights=self.ground_weights.astype(np.float32),
                 ground_bias=np.array(self.ground_bias, np.float64),
+                **({} if self.verifier is None else self.verifier.to_arrays()),
             )
         return path
 
@@ -125,7 +128,7 @@ class DetectorModel:
                 config = DetectorConfig.from_dict(json.loads(str(z["config"])))
                 model = cls(config, z["joint_weights"].astype(np.float32), float(z["joint_bias"]),
                             z["ground_weights"].astype(np.float32), float(z["ground_bias"]),
-                            json.loads(str(z["info"])))
+                            json.loads(str(z["info"])), _load_verifier(z))
         except InputError:
             raise
         except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
@@ -136,6 +139,15 @@ class DetectorModel:
         if model.joint_weights.shape != (k, k, *shape) or model.ground_weights.shape != (kg, kg, *shape):
             raise InputError("weight shapes do not match the model's settings", path=path)
         return model
+
+
+def _load_verifier(z):
+    """The second stage stored in an open model file, or None for a first-stage-only model."""
+    if "verifier_settings" not in z.files:
+        return None
+    from mechrec.vision._verify import Verifier
+
+    return Verifier.from_arrays(z)
 
 
 def default_model_path() -> Path:

@@ -1,0 +1,177 @@
+"""Training the second detection stage (:mod:`mechrec.vision._verify`).
+
+For every training image the first stage runs as at detection time; around each of
+its strongest candidates the features are taken on a grid of ``TRAIN_OFFSETS``, and
+around each labelled joint at a few jittered positions.
+A position within ``positive_within`` pin radii of a labelled joint is a positive,
+one farther than ``negative_beyond`` radii from every joint and every pin-like
+distractor a negative, the ones between are left out (they are neither a centre
+nor clearly off it). A random ``negative_fraction`` of the negatives is kept.
+
+The joint trees are fitted on a random ``1 - calibration_fraction`` of the
+images; on the rest the whole second stage runs and the score shift is chosen so
+that ``target_recall`` of their joints get a matched detection scoring above zero.
+The ground trees are fitted on jittered positions of the labelled joints of all
+training images.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mechrec.vision._features import candidate_features, context_features
+from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, verify
+
+TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
+"""Where the features are sampled around each candidate, in pin radii: wider than the
+re-centring search, so that positions near a pin but off its centre are seen as negatives."""
+
+
+@dataclass(frozen=True)
+class VerifierSettings:
+    """Sampling and fitting settings of the second stage (defaults: the shipped model's)."""
+
+    max_candidates: int = 60
+    candidate_threshold: float = -0.3
+    positive_within: float = 0.6
+    negative_beyond: float = 1.25
+    negative_fraction: float = 0.25
+    jitter_samples: int = 4
+    calibration_fraction: float = 0.2
+    target_recall: float = 0.99
+    max_iter: int = 200
+    max_leaf_nodes: int = 31
+    max_depth: int = 8
+    learning_rate: float = 0.1
+    l2_regularization: float = 1.0
+
+
+def first_stage(img_gray: np.ndarray, model, threshold: float):
+    """First-stage candidates of one image and a function scoring ground windows at any point."""
+    from mechrec.vision._detect import _ground_strengths, combine, mean_shift_maxima, pyramid
+
+    levels = pyramid(img_gray, model)
+    if not levels:
+        z = np.zeros(0)
+        return np.zeros((0, 2)), z, z, z, lambda xy: np.zeros(len(xy))
+    heat = combine(levels, img_gray.shape, model.config.stride)
+    xy, s, r = mean_shift_maxima(heat, min_strength=threshold)
+    g = _ground_strengths(levels, heat, xy, model)
+    return xy, s, g, r, lambda at: _ground_strengths(levels, heat, np.asarray(at, float).reshape(-1, 2), model)
+
+
+def _jittered(joints: np.ndarray, radius: float, k: int, rng: np.random.Generator) -> np.ndarray:
+    """``k`` positions per joint uniformly within 0.4 pin radii, ``(n*k, 2)``."""
+    ang = rng.uniform(0, 2 * np.pi, (len(joints), k))
+    rho = 0.4 * radius * np.sqrt(rng.uniform(0, 1, (len(joints), k)))
+    return (joints[:, None, :] + np.stack([rho * np.cos(ang), rho * np.sin(ang)], -1)).reshape(-1, 2)
+
+
+def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generator):
+    """Joint-verifier ``(X, y)`` and ground-verifier ``(Xg, yg)`` samples of one training image."""
+    xy, s, g, r, ground_at = first_stage(img.gray, model, settings.candidate_threshold)
+    order = np.argsort(-s, kind="stable")[: settings.max_candidates]
+    xy, s, g, r = xy[order], s[order], g[order], r[order]
+    n_f = candidate_features(img.gray, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 6))).shape[1]
+    empty = (np.zeros((0, n_f), np.float32), np.zeros(0, bool))
+    if not len(xy) or not len(img.joints):
+        return empty, empty
+    context = context_features(s, g, r)
+    pos, feats = offsets_features(img.gray, xy, r, context, TRAIN_OFFSETS)
+    pos = pos.reshape(-1, 2)
+    # jittered true centres, described with the context of the nearest candidate
+    near = np.argmin(np.hypot(*(img.joints[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)), axis=1)
+    jit = _jittered(img.joints, img.radius, settings.jitter_samples, rng)
+    owner = np.repeat(near, settings.jitter_samples)
+    jf = candidate_features(img.gray, jit, r[owner], context[owner])
+    pos, feats = np.concatenate([pos, jit]), np.concatenate([feats, jf])
+    d = np.hypot(*(pos[:, None, :] - img.joints[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+    pos_label = d <= settings.positive_within * img.radius
+    neg = d > settings.negative_beyond * img.radius
+    if len(img.ignore):
+        neg &= np.hypot(*(pos[:, None, :] - img.ignore[None, :, :]).transpose(2, 0, 1)).min(axis=1) > \
+            settings.negative_beyond * img.radius
+    neg &= rng.random(len(neg)) < settings.negative_fraction
+    take = pos_label | neg
+    # ground samples: jittered centres of the labelled joints, with the ground score there
+    gctx = context[owner].copy()
+    gctx[:, 1] = ground_at(jit)
+    gfeats = candidate_features(img.gray, jit, r[owner], gctx)
+    return (feats[take], pos_label[take]), (gfeats, np.repeat(img.ground, settings.jitter_samples))
+
+
+def _fit(X, y, settings: VerifierSettings, seed: int) -> Trees:
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    clf = HistGradientBoostingClassifier(max_iter=settings.max_iter, max_leaf_nodes=settings.max_leaf_nodes,
+                                         max_depth=settings.max_depth,
+                                         learning_rate=settings.learning_rate,
+                                         l2_regularization=settings.l2_regularization, early_stopping=False,
+                                         random_state=seed)
+    return Trees.from_sklearn(clf.fit(X, y))
+
+
+def calibration_shift(images, model, verifier: Verifier, target_recall: float) -> float:
+    """Score shift that puts ``target_recall`` of the images' joints above zero."""
+    from mechrec.vision._evaluate import greedy_match, tolerance
+
+    best = []
+    for img in images:  # loop over images
+        xy, s, g, r, ground_at = first_stage(img.gray, model, verifier.candidate_threshold)
+        vxy, vs, _, _ = verify(img.gray, xy, s, g, r, verifier, ground_at=ground_at)
+        match = greedy_match(vxy, vs, img.joints, tolerance(img.joints))
+        got = np.full(len(img.joints), -np.inf)
+        got[match[match >= 0]] = vs[match >= 0]
+        best.append(got)
+    scores = np.concatenate(best) if best else np.zeros(0)
+    finite = scores[np.isfinite(scores)]
+    if not len(finite):
+        return 0.0
+    q = np.quantile(scores, 1.0 - target_recall)
+    return -float(q if np.isfinite(q) else finite.min())
+
+
+def train_verifier(images, model, settings: VerifierSettings | None = None, *, rng=None,
+                   progress: bool = False) -> Verifier:
+    """Fit the second stage on annotated images, for the first stage of ``model``.
+
+    Parameters
+    ----------
+    images : list of TrainingImage
+    model : DetectorModel
+        Its first stage (HOG-SVM) produces the candidates.
+    settings : VerifierSettings, optional
+    rng : int, Generator or None
+    progress : bool
+
+    Returns
+    -------
+    Verifier
+    """
+    from tqdm import tqdm
+
+    settings = VerifierSettings() if settings is None else settings
+    rng = np.random.default_rng(rng)
+    seed = int(rng.integers(2**31 - 1))
+    n_cal = round(settings.calibration_fraction * len(images)) if len(images) > 4 else 0
+    perm = rng.permutation(len(images))
+    cal_idx = set(perm[:n_cal].tolist())
+    X, y, Xg, yg = [], [], [], []
+    for k, img in enumerate(tqdm(images, desc="second stage: sampling", disable=not progress, unit="img")):
+        (f, lab), (gf, glab) = image_samples(img, model, settings, rng)
+        Xg.append(gf)
+        yg.append(glab)
+        if k not in cal_idx:
+            X.append(f)
+            y.append(lab)
+    X, y, Xg, yg = np.concatenate(X), np.concatenate(y), np.concatenate(Xg), np.concatenate(yg)
+    if y.all() or not y.any() or yg.all() or not yg.any():
+        raise ValueError("the training images give only one class of second-stage samples")
+    joint, ground = _fit(X, y, settings, seed), _fit(Xg, yg, settings, seed)
+    verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold)
+    cal = [images[i] for i in sorted(cal_idx)]
+    shift = calibration_shift(tqdm(cal, desc="second stage: calibrating", disable=not progress, unit="img"),
+                              model, verifier, settings.target_recall) if cal else 0.0
+    return Verifier(joint, ground, shift, settings.max_candidates, settings.candidate_threshold)

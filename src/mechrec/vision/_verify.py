@@ -1,0 +1,213 @@
+"""The second detection stage: verify and re-centre the first stage's candidates.
+
+The HOG-SVM heat map (first stage, the paper's) finds nearly every pin, among many
+marks that are not pins, and its mean-shift modes can sit a pin radius or more off
+the pin when a ground symbol or a label shares the window. The second stage looks
+again at each of the strongest candidates with the pin-shape features of
+:mod:`mechrec.vision._features` and a gradient-boosted tree classifier:
+
+1. **Re-centring.** The classifier is evaluated on a coarse grid of positions
+   around the candidate (up to one pin radius away, half a radius apart), then on
+   a fine grid (a quarter radius apart) around the best of those; the candidate
+   moves to the best position and takes its score. (A wider search, two radii,
+   let candidates jump to a neighbouring pin and be merged there: on 70 training
+   images of ``mech130`` it found every joint of 93 % of the images instead of
+   96 %.) The classifier is trained to score only
+   positions within ``positive_within`` radii of a pin centre as pins, so the
+   argmax is a centre.
+2. **Verification.** The score (a log-odds, shifted so that a chosen recall of
+   held-back training joints scores above zero) becomes the joint's strength.
+3. **Merging.** Re-centred candidates that landed on one pin are merged,
+   strongest first.
+4. **Ground pivots.** A second tree classifier, trained on true joints only, gives
+   each joint its ground strength (log-odds of a frame symbol at the pin).
+
+The trees are scikit-learn's :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
+at training time, stored as flat arrays (:class:`Trees`) in the model file and
+evaluated with numpy, so detection needs neither scikit-learn nor pickles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mechrec.vision._features import candidate_features, context_features
+
+
+def grid(half: int, step: float) -> np.ndarray:
+    """Offsets ``(k, 2)`` of a square grid, ``2 * half + 1`` points a side, ``step`` apart."""
+    g = np.arange(-half, half + 1) * step
+    return np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+
+
+COARSE_OFFSETS = grid(2, 0.5)  # (25, 2), in pin radii: up to one radius away
+FINE_OFFSETS = grid(1, 0.25)  # (9, 2)
+
+
+@dataclass(frozen=True)
+class Trees:
+    """Boosted binary trees as flat arrays, padded to one node count.
+
+    ``decision_function(X) = baseline + sum_t value[t, leaf_t(X)]``, where a sample
+    goes left at node ``m`` of tree ``t`` when ``X[:, feature[t, m]] <= threshold[t, m]``.
+    """
+
+    feature: np.ndarray  # (T, M) int16
+    threshold: np.ndarray  # (T, M) float32
+    left: np.ndarray  # (T, M) int16
+    right: np.ndarray  # (T, M) int16
+    value: np.ndarray  # (T, M) float32
+    leaf: np.ndarray  # (T, M) bool
+    baseline: float
+    depth: int
+
+    @classmethod
+    def from_sklearn(cls, clf) -> Trees:
+        """Export a fitted binary :class:`~sklearn.ensemble.HistGradientBoostingClassifier`."""
+        trees = [p[0].nodes for p in clf._predictors]
+        m = max(len(t) for t in trees)
+
+        def pad(field, dtype, fill=0):
+            out = np.full((len(trees), m), fill, dtype)
+            for k, t in enumerate(trees):
+                out[k, : len(t)] = t[field]
+            return out
+
+        return cls(pad("feature_idx", np.int16), pad("num_threshold", np.float32), pad("left", np.int16),
+                   pad("right", np.int16), pad("value", np.float32), pad("is_leaf", bool, True),
+                   float(np.ravel(clf._baseline_prediction)[0]), int(max(t["depth"].max() for t in trees)))
+
+    def decision_function(self, X: np.ndarray) -> np.ndarray:
+        """Log-odds of the positive class, ``(n,)`` float64."""
+        X = np.asarray(X, np.float32)
+        n, n_trees = len(X), len(self.feature)
+        node = np.zeros((n, n_trees), np.intp)
+        t = np.arange(n_trees)[None, :]
+        rows = np.arange(n)[:, None]
+        for _ in range(self.depth):  # one step down every tree at once
+            f = self.feature[t, node]
+            go_left = X[rows, f] <= self.threshold[t, node]
+            nxt = np.where(go_left, self.left[t, node], self.right[t, node])
+            at_leaf = self.leaf[t, node]
+            if at_leaf.all():
+                break
+            node = np.where(at_leaf, node, nxt)
+        return self.baseline + self.value[t, node].sum(axis=1, dtype=np.float64)
+
+    def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        return {f"{prefix}_{k}": np.asarray(getattr(self, k)) for k in
+                ("feature", "threshold", "left", "right", "value", "leaf", "baseline", "depth")}
+
+    @classmethod
+    def from_arrays(cls, z, prefix: str) -> Trees:
+        g = {k: z[f"{prefix}_{k}"] for k in ("feature", "threshold", "left", "right", "value", "leaf",
+                                              "baseline", "depth")}
+        return cls(g["feature"].astype(np.int16), g["threshold"].astype(np.float32), g["left"].astype(np.int16),
+                   g["right"].astype(np.int16), g["value"].astype(np.float32), g["leaf"].astype(bool),
+                   float(g["baseline"]), int(g["depth"]))
+
+
+@dataclass(frozen=True)
+class Verifier:
+    """The second stage: joint trees (with their score shift) and ground trees."""
+
+    joint: Trees
+    ground: Trees
+    shift: float = 0.0
+    max_candidates: int = 60
+    candidate_threshold: float = -0.3
+    merge_radii: float = 1.5
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        out = {**self.joint.to_arrays("verifier_joint"), **self.ground.to_arrays("verifier_ground")}
+        out["verifier_settings"] = np.array([self.shift, self.max_candidates, self.candidate_threshold,
+                                             self.merge_radii], np.float64)
+        return out
+
+    @classmethod
+    def from_arrays(cls, z) -> Verifier:
+        shift, max_c, thr, merge = (float(v) for v in z["verifier_settings"])
+        return cls(Trees.from_arrays(z, "verifier_joint"), Trees.from_arrays(z, "verifier_ground"), shift,
+                   int(max_c), thr, merge)
+
+
+def offsets_features(gray, xy, radius, context, offsets):
+    """Features at ``xy + offsets * radius`` for every candidate: positions ``(n, K, 2)``, features ``(n*K, F)``."""
+    pos = np.asarray(xy, float)[:, None, :] + offsets[None, :, :] * np.asarray(radius, float)[:, None, None]
+    k = len(offsets)
+    feats = candidate_features(gray, pos.reshape(-1, 2), np.repeat(radius, k), np.repeat(context, k, axis=0))
+    return pos, feats
+
+
+def recentre(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, context: np.ndarray,
+             trees: Trees) -> tuple[np.ndarray, np.ndarray]:
+    """Move each candidate to its best-scoring position (coarse, then fine grid).
+
+    Returns
+    -------
+    xy : (n, 2) ndarray
+    score : (n,) ndarray
+        The joint trees' log-odds at the new position (unshifted).
+    """
+    n = len(xy)
+    score = np.full(n, -np.inf)
+    for offsets in (COARSE_OFFSETS, FINE_OFFSETS):
+        pos, feats = offsets_features(gray, xy, radius, context, offsets)
+        s = trees.decision_function(feats).reshape(n, len(offsets))
+        best = s.argmax(axis=1)
+        xy = pos[np.arange(n), best]
+        score = s[np.arange(n), best]
+    return xy, score
+
+
+def merge(xy: np.ndarray, score: np.ndarray, radius: np.ndarray, reach: float) -> np.ndarray:
+    """Indices of the candidates kept, strongest first; a candidate within
+    ``reach`` x the larger radius of a stronger kept one is merged into it."""
+    order = np.argsort(-score, kind="stable")
+    xy, radius = xy[order], radius[order]
+    dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    near = dist <= reach * np.maximum(radius[:, None], radius[None, :])
+    suppressed = np.zeros(len(order), bool)
+    keep = []
+    for m in range(len(order)):  # loop over kept joints
+        if not suppressed[m]:
+            keep.append(m)
+            suppressed |= near[m]
+    return order[np.array(keep, dtype=int)]
+
+
+def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, ground_strength: np.ndarray, radius: np.ndarray,
+           verifier: Verifier, ground_at=None):
+    """Run the second stage on one image's first-stage candidates.
+
+    Parameters
+    ----------
+    gray : (H, W) ndarray
+        Working image (ink dark).
+    xy, strength, ground_strength, radius : first-stage candidates (working pixels).
+    verifier : Verifier
+    ground_at : callable, optional
+        ``ground_at(xy) -> (n,)`` first-stage ground scores at new positions
+        (default: keep each candidate's own).
+
+    Returns
+    -------
+    xy, strength, ground_strength, radius : arrays of the kept joints, strongest first
+    """
+    keep = np.argsort(-strength, kind="stable")
+    keep = keep[strength[keep] > verifier.candidate_threshold][: verifier.max_candidates]
+    xy, strength, ground_strength, radius = xy[keep], strength[keep], ground_strength[keep], radius[keep]
+    if not len(xy):
+        return xy.reshape(0, 2), strength, ground_strength, radius
+    context = context_features(strength, ground_strength, radius)
+    xy, score = recentre(gray, xy, radius, context, verifier.joint)
+    score = score + verifier.shift
+    kept = merge(xy, score, radius, verifier.merge_radii)
+    xy, score, radius, context = xy[kept], score[kept], radius[kept], context[kept]
+    if ground_at is not None:
+        context = context.copy()
+        context[:, 1] = ground_at(xy)
+    ground = verifier.ground.decision_function(candidate_features(gray, xy, radius, context))
+    return xy, score, ground, radius
