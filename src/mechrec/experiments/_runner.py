@@ -74,7 +74,11 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2, processes: bo
     """A :class:`distributed.Client`: to ``scheduler`` if given, else an embedded LocalCluster.
 
     Workers are single-threaded (the kernels are NumPy-bound; processes avoid the GIL).
+    Embedded workers start without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``: it turns
+    off glibc's adaptive memory mapping, and the large NSGA-II runs of a study then
+    spend 1.3-1.5x longer in page faults (``benchmarks/bench_study.py --glibc-malloc``).
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -84,8 +88,9 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2, processes: bo
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
-                           dashboard_address=None, silence_logs=40)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
+                               dashboard_address=None, silence_logs=40)
     client = Client(cluster)
     try:
         yield client
