@@ -112,7 +112,7 @@ def test_bad_images_exit_2_with_one_line(tmp_path, four_bar, kind):
 
 @pytest.mark.parametrize("fmt", ["jpeg", "gif", "bmp", "tiff", "gray", "rgba", "palette", "gray16", "exif"])
 def test_every_image_kind_is_recognised(tmp_path, four_bar, fmt):
-    src, _ann = four_bar
+    src, ann = four_bar
     im = Image.open(src).convert("RGB")
     if fmt == "exif":
         # Stored rotated by 90 degrees with an EXIF tag saying so: coordinates must
@@ -143,11 +143,15 @@ def test_every_image_kind_is_recognised(tmp_path, four_bar, fmt):
     rec = recognize_image(path, rng=0)
     ref = recognize_image(src, rng=0)
     assert (rec.width, rec.height) == (800, 600)
-    # The strongest detections land where they do in the PNG (lossy JPEG and
-    # palette quantisation move them a little, never to elsewhere).
-    top = ref.detections.xy[np.argsort(-ref.detections.strength)[:4]]
-    d = np.hypot(*(top[:, None] - rec.detections.xy[None]).transpose(2, 0, 1)).min(axis=1)
-    assert len(rec.detections.xy) and np.median(d) < 6, (fmt, d)
+    # The pins are found where they are in the PNG, in upright input pixels (lossy
+    # JPEG and palette quantisation move detections a little, never elsewhere).
+    truth = ann.mechanism.positions
+
+    def found(r):
+        d = np.hypot(*(truth[:, None] - r.detections.xy[None]).transpose(2, 0, 1)).min(axis=1)
+        return int((d <= 8).sum())
+
+    assert len(rec.detections.xy) and found(rec) >= max(found(ref) - 1, 3), (fmt, found(rec), found(ref))
 
 
 

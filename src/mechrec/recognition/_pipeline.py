@@ -42,13 +42,12 @@ class RecognitionSettings:
 
     max_joints: int = 12
     """Keep at most this many detections, most probable first."""
-    joint_calibration: tuple[float, float, float] = (0.945, 6.484, -4.797)
+    joint_calibration: tuple[float, float, float] = (0.495, 4.053, -4.216)
     """Platt scaling of a detection into the probability that it is a joint:
     ``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by
-    logistic regression on the shipped detector's detections of the 70 first
-    training images of ``mechrec synth --preset mech130 --seed 0`` (cross-validated
-    AUC 0.92; the strength alone gives 0.90). Beyond the paper, which keeps every
-    maximum above 0: the shipped detector fires along links too."""
+    logistic regression on the shipped detector's detections (both stages) of the
+    115 training images of ``mechrec synth --preset mech130 --seed 0`` (AUC 0.956;
+    the strength alone 0.955). Beyond the paper, which keeps every maximum above 0."""
     min_probability: float = 0.08
     """Detections less probable than this are dropped before the optimizer."""
     ground_threshold: float = 0.0

@@ -1,0 +1,100 @@
+"""The second detection stage: pin-shape features, exported trees, re-centring, model files."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mechrec.vision import DetectorModel, default_model, detect
+from mechrec.vision._features import N_FEATURES, candidate_features, context_features, polar_ink, shape_features
+from mechrec.vision._train_verifier import VerifierSettings, train_verifier
+from mechrec.vision._verify import Trees, Verifier, merge
+
+
+def _pin_image(drawer, radius=5.0):
+    joints = np.array([[80.0, 120.0], [160.0, 60.0], [240.0, 120.0]])
+    img = drawer(joints, [(0, 1), (1, 2)], [True, False, True], radius=radius)
+    return img.min(axis=2), joints
+
+
+def test_shape_features_are_invariant_to_quarter_turns_and_reflections(drawer):
+    gray, joints = _pin_image(drawer)
+    x, y = joints[1]
+    w = gray.shape[1]
+    f0 = shape_features(polar_ink(gray, joints[1:2], np.array([5.0])))
+    turned = np.rot90(gray)  # (x, y) -> (y, w - 1 - x)
+    f1 = shape_features(polar_ink(turned, np.array([[y, w - 1 - x]]), np.array([5.0])))
+    mirrored = gray[:, ::-1]
+    f2 = shape_features(polar_ink(mirrored, np.array([[w - 1 - x, y]]), np.array([5.0])))
+    np.testing.assert_allclose(f1, f0, atol=1e-5)
+    np.testing.assert_allclose(f2, f0, atol=1e-5)
+    # and they do tell a pin from a bare stretch of link
+    off = shape_features(polar_ink(gray, np.array([[120.0, 90.0]]), np.array([5.0])))
+    assert not np.allclose(off, f0, atol=0.05)
+
+
+def test_features_have_the_documented_width(drawer):
+    gray, joints = _pin_image(drawer)
+    ctx = context_features(np.array([1.0, 0.5, 0.2]), np.zeros(3), np.full(3, 5.0))
+    assert candidate_features(gray, joints, np.full(3, 5.0), ctx).shape == (3, N_FEATURES)
+    # rank and relative strength: the strongest candidate has rank 0 and relative strength 0
+    assert ctx[0, 3] == 0 and ctx[0, 2] == 0 and ctx[2, 2] == pytest.approx(-0.8)
+
+
+def test_exported_trees_equal_scikit_learns_decision_function():
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(600, 7)).astype(np.float32)
+    y = (X[:, 0] + X[:, 1] * X[:, 2] > 0.3) | (X[:, 3] > 1.2)
+    clf = HistGradientBoostingClassifier(max_iter=40, max_leaf_nodes=15, random_state=0).fit(X, y)
+    trees = Trees.from_sklearn(clf)
+    Xt = rng.normal(size=(300, 7)).astype(np.float32)
+    np.testing.assert_allclose(trees.decision_function(Xt), clf.decision_function(Xt), rtol=1e-5, atol=1e-5)
+
+
+def test_merge_keeps_the_strongest_of_candidates_on_one_pin():
+    xy = np.array([[0.0, 0.0], [4.0, 0.0], [40.0, 0.0]])
+    keep = merge(xy, np.array([1.0, 2.0, 0.5]), np.full(3, 5.0), 1.5)
+    assert keep.tolist() == [1, 2]
+
+
+def test_shipped_model_has_a_second_stage_that_survives_a_round_trip(tmp_path):
+    model = default_model()
+    assert isinstance(model.verifier, Verifier)
+    path = model.save(tmp_path / "m.npz")
+    with np.load(path, allow_pickle=False) as z:  # no object arrays anywhere
+        assert all(z[k].dtype != object for k in z.files)
+    again = DetectorModel.load(path)
+    X = np.random.default_rng(1).normal(size=(50, N_FEATURES))
+    np.testing.assert_array_equal(again.verifier.joint.decision_function(X), model.verifier.joint.decision_function(X))
+    assert again.verifier.shift == model.verifier.shift
+
+
+def test_second_stage_recentres_and_thins_the_candidates(drawer):
+    gray, joints = _pin_image(drawer, radius=5.0)
+    model = default_model()
+    both = detect(gray, model)
+    first = detect(gray, model, second_stage=False)
+    assert (both.strength >= 0).all()
+    d = np.hypot(*(both.xy[:, None, :] - joints[None]).transpose(2, 0, 1))
+    d1 = np.hypot(*(first.xy[:, None, :] - joints[None]).transpose(2, 0, 1))
+    assert (d.min(axis=0) <= 3.0).all()  # every pin found within 0.6 radii
+    assert d.min(axis=0).max() < d1.min(axis=0).max()  # closer to the pin centres than the first stage
+    assert (np.argsort(-both.strength)[:3] == np.sort(d.argmin(axis=0))).all() or set(
+        np.argsort(-both.strength)[:3]) == set(d.argmin(axis=0))  # the three pins are the three strongest
+    ground = both.ground_strength[d.argmin(axis=0)] > 0
+    assert ground.tolist() == [True, False, True]
+
+
+@pytest.mark.slow
+def test_verifier_training_is_deterministic_and_needs_both_classes(drawn_set):
+    images, _ = drawn_set
+    model = dataclasses.replace(default_model(), verifier=None)
+    s = VerifierSettings(max_iter=10, max_candidates=20, calibration_fraction=0.0)
+    a = train_verifier(images, model, s, rng=3)
+    b = train_verifier(images, model, s, rng=3)
+    np.testing.assert_array_equal(a.joint.threshold, b.joint.threshold)
+    np.testing.assert_array_equal(a.ground.value, b.ground.value)
+    with pytest.raises(ValueError, match="one class"):
+        train_verifier([dataclasses.replace(im, ground=np.zeros_like(im.ground)) for im in images], model, s, rng=3)
