@@ -4,7 +4,8 @@ Prints medians over repeats, measured side by side in one run:
   * scikit-image's ``hog(feature_vector=False)`` vs mechrec's vectorised ``hog_map``
     (same features) on one 800x600 image;
   * ``detect`` on an 800x600 figure: every pyramid level (pins of 3-15 px), dense
-    correlation scoring, resampling, mean shift and ground strengths;
+    correlation scoring, resampling, mean shift and ground strengths, with and
+    without the second stage (re-centring and verifying the candidates);
   * per-window scoring (HOG of every window) for a sample of windows, extrapolated
     to the dense grid of the same pyramid, to show what the correlation saves.
 
@@ -14,19 +15,15 @@ Prints medians over repeats, measured side by side in one run:
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from _timing import median_time
 
 
-def median_time(fn, repeats):
+def warm_median(fn, repeats):
+    """Median of ``repeats`` timed calls after one untimed warm-up call."""
     fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+    return median_time(fn, repeats)
 
 
 def figure(path):
@@ -67,15 +64,18 @@ def main(argv=None):
     gray = paper_normalize(ink_gray(image))
     h, w = gray.shape
     rows = []
-    t_sk = median_time(lambda: hog(gray, orientations=9, pixels_per_cell=(4, 4), cells_per_block=(2, 2),
+    t_sk = warm_median(lambda: hog(gray, orientations=9, pixels_per_cell=(4, 4), cells_per_block=(2, 2),
                                    block_norm="L2-Hys", feature_vector=False), args.repeats)
-    t_ours = median_time(lambda: hog_map(gray, HOGParams()), args.repeats)
+    t_ours = warm_median(lambda: hog_map(gray, HOGParams()), args.repeats)
     rows.append((f"HOG block map {w}x{h}, scikit-image", t_sk, 1.0))
     rows.append((f"HOG block map {w}x{h}, mechrec hog_map", t_ours, t_sk / t_ours))
-    t_pyr = median_time(lambda: pyramid(gray, model), args.repeats)
-    t_det = median_time(lambda: detect(image, model), args.repeats)
+    t_pyr = warm_median(lambda: pyramid(gray, model), args.repeats)
+    t_one = warm_median(lambda: detect(image, model, second_stage=False), args.repeats)
+    t_det = warm_median(lambda: detect(image, model), args.repeats)
+    n_one, n_det = len(detect(image, model, second_stage=False)), len(detect(image, model))
     rows.append(("pyramid scoring only (all levels)", t_pyr, None))
-    rows.append(("detect: heat map + mean shift + ground, all levels", t_det, None))
+    rows.append((f"detect, first stage only ({n_one} joints)", t_one, None))
+    rows.append((f"detect, both stages ({n_det} joints)", t_det, None))
     # per-window HOG for a sample of windows, extrapolated to every grid point of every level
     n_windows = 0
     for s in pyramid_scales(cfg.radius, cfg.min_radius, cfg.max_radius, cfg.scale_step):
@@ -84,7 +84,7 @@ def main(argv=None):
     wts = model.joint_weights.ravel()
     rng = np.random.default_rng(0)
     pts = rng.integers(0, [max(h - 40, 1), max(w - 40, 1)], size=(200, 2))
-    t_win = median_time(lambda: [window_features(level, int(y), int(x), cfg.window, cfg.hog) @ wts for y, x in pts],
+    t_win = warm_median(lambda: [window_features(level, int(y), int(x), cfg.window, cfg.hog) @ wts for y, x in pts],
                         3) / len(pts)
     rows.append((f"per-window HOG, {n_windows} windows (extrapolated)", t_win * n_windows, None))
     print(f"{'what':58s} {'median s':>10s} {'speed-up':>9s}")

@@ -8,7 +8,7 @@ import pytest
 from mechrec.vision import DetectorModel, default_model, detect
 from mechrec.vision._features import N_FEATURES, candidate_features, context_features, polar_ink, shape_features
 from mechrec.vision._train_verifier import VerifierSettings, train_verifier
-from mechrec.vision._verify import Trees, Verifier, merge
+from mechrec.vision._verify import Trees, Verifier, merge, recentre
 
 
 def _pin_image(drawer, radius=5.0):
@@ -71,18 +71,19 @@ def test_shipped_model_has_a_second_stage_that_survives_a_round_trip(tmp_path):
     assert again.verifier.shift == model.verifier.shift
 
 
-def test_second_stage_recentres_and_thins_the_candidates(drawer):
+def test_second_stage_finds_the_pins_and_recentres_candidates(drawer):
     gray, joints = _pin_image(drawer, radius=5.0)
     model = default_model()
     both = detect(gray, model)
-    first = detect(gray, model, second_stage=False)
     assert (both.strength >= 0).all()
     d = np.hypot(*(both.xy[:, None, :] - joints[None]).transpose(2, 0, 1))
-    d1 = np.hypot(*(first.xy[:, None, :] - joints[None]).transpose(2, 0, 1))
     assert (d.min(axis=0) <= 3.0).all()  # every pin found within 0.6 radii
-    assert d.min(axis=0).max() < d1.min(axis=0).max()  # closer to the pin centres than the first stage
-    assert (np.argsort(-both.strength)[:3] == np.sort(d.argmin(axis=0))).all() or set(
-        np.argsort(-both.strength)[:3]) == set(d.argmin(axis=0))  # the three pins are the three strongest
+    assert set(np.argsort(-both.strength)[:3]) == set(d.argmin(axis=0))  # the three pins are the three strongest
+    # a candidate placed a radius off each pin is moved back onto it
+    off = joints + np.array([5.0, -4.0])
+    ctx = context_features(np.ones(3), np.zeros(3), np.full(3, 5.0))
+    moved, _ = recentre(gray, off, np.full(3, 5.0), ctx, model.verifier.joint)
+    assert (np.hypot(*(moved - joints).T) < np.hypot(*(off - joints).T) / 2).all()
     ground = both.ground_strength[d.argmin(axis=0)] > 0
     assert ground.tolist() == [True, False, True]
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mechrec.vision._features import candidate_features, context_features
-from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, verify
+from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, typical_radius, verify
 
 TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
 """Where the features are sampled around each candidate, in pin radii: wider than the
@@ -79,6 +79,7 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
     if not len(xy) or not len(img.joints):
         return empty, empty
     context = context_features(s, g, r)
+    r = np.full(len(r), typical_radius(s, r))  # described at the figure's pin size, as in verify()
     pos, feats = offsets_features(img.gray, xy, r, context, TRAIN_OFFSETS)
     pos = pos.reshape(-1, 2)
     # jittered true centres, described with the context of the nearest candidate

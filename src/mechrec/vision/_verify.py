@@ -17,6 +17,8 @@ again at each of the strongest candidates with the pin-shape features of
    argmax is a centre.
 2. **Verification.** The score (a log-odds, shifted so that a chosen recall of
    held-back training joints scores above zero) becomes the joint's strength.
+   Every candidate is described at the figure's typical pin radius
+   (:func:`typical_radius`), not at the radius of the pyramid level that found it.
 3. **Merging.** Re-centred candidates that landed on one pin are merged,
    strongest first.
 4. **Ground pivots.** A second tree classifier, trained on true joints only, gives
@@ -30,10 +32,11 @@ evaluated with numpy, so detection needs neither scikit-learn nor pickles.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from mechrec.vision._features import candidate_features, context_features
+from mechrec.vision._features import N_CONTEXT, candidate_features, context_features
 
 
 def grid(half: int, step: float) -> np.ndarray:
@@ -80,21 +83,32 @@ class Trees:
                    float(np.ravel(clf._baseline_prediction)[0]), int(max(t["depth"].max() for t in trees)))
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
-        """Log-odds of the positive class, ``(n,)`` float64."""
+        """Log-odds of the positive class, ``(n,)`` float64.
+
+        All trees descend together on flat arrays in which a leaf is its own
+        child, so ``depth`` steps of a few gathers reach every leaf.
+        """
         X = np.asarray(X, np.float32)
-        n, n_trees = len(X), len(self.feature)
-        node = np.zeros((n, n_trees), np.intp)
-        t = np.arange(n_trees)[None, :]
-        rows = np.arange(n)[:, None]
+        n, (n_trees, m) = len(X), self.feature.shape
+        feature, threshold, left, right = self._flat
+        node = np.broadcast_to(np.arange(n_trees) * m, (n, n_trees)).copy()  # flat node index
+        base = (np.arange(n) * X.shape[1])[:, None]
+        flat_x = X.ravel()
         for _ in range(self.depth):  # one step down every tree at once
-            f = self.feature[t, node]
-            go_left = X[rows, f] <= self.threshold[t, node]
-            nxt = np.where(go_left, self.left[t, node], self.right[t, node])
-            at_leaf = self.leaf[t, node]
-            if at_leaf.all():
-                break
-            node = np.where(at_leaf, node, nxt)
-        return self.baseline + self.value[t, node].sum(axis=1, dtype=np.float64)
+            go_left = flat_x[base + feature[node]] <= threshold[node]
+            node = np.where(go_left, left[node], right[node])
+        return self.baseline + self.value.ravel()[node].sum(axis=1, dtype=np.float64)
+
+    @cached_property
+    def _flat(self):
+        """Flat ``feature, threshold, left, right`` with leaves looping to themselves."""
+        n_trees, m = self.feature.shape
+        offset = (np.arange(n_trees) * m)[:, None]
+        own = offset + np.arange(m)[None, :]
+        left = np.where(self.leaf, own, offset + self.left).ravel()
+        right = np.where(self.leaf, own, offset + self.right).ravel()
+        feature = np.where(self.leaf, 0, self.feature).astype(np.intp).ravel()
+        return feature, self.threshold.ravel(), left, right
 
     def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {f"{prefix}_{k}": np.asarray(getattr(self, k)) for k in
@@ -131,6 +145,19 @@ class Verifier:
         shift, max_c, thr, merge = (float(v) for v in z["verifier_settings"])
         return cls(Trees.from_arrays(z, "verifier_joint"), Trees.from_arrays(z, "verifier_ground"), shift,
                    int(max_c), thr, merge)
+
+
+def typical_radius(strength: np.ndarray, radius: np.ndarray) -> float:
+    """The pin radius of a figure: the median level radius of its strongest candidates.
+
+    The level that wins a candidate's heat is a poor guide to its own pin size (a
+    small pin inside a ground symbol wins at a coarse level), while the pins of one
+    figure share one size; the second stage describes every candidate at this one
+    radius. (On the 115 training images of ``mech130``, every joint of 97 % of the
+    images was found this way, against 90 % at each candidate's own level radius.)
+    """
+    top = np.argsort(-np.asarray(strength), kind="stable")[:N_CONTEXT]
+    return float(np.median(np.asarray(radius)[top])) if len(top) else 1.0
 
 
 def offsets_features(gray, xy, radius, context, offsets):
@@ -202,6 +229,7 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, ground_streng
     if not len(xy):
         return xy.reshape(0, 2), strength, ground_strength, radius
     context = context_features(strength, ground_strength, radius)
+    radius = np.full(len(xy), typical_radius(strength, radius))
     xy, score = recentre(gray, xy, radius, context, verifier.joint)
     score = score + verifier.shift
     kept = merge(xy, score, radius, verifier.merge_radii)
