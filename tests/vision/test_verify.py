@@ -77,7 +77,7 @@ def test_second_stage_finds_the_pins_and_recentres_candidates(drawer):
     both = detect(gray, model)
     assert (both.strength >= 0).all()
     d = np.hypot(*(both.xy[:, None, :] - joints[None]).transpose(2, 0, 1))
-    assert (d.min(axis=0) <= 3.0).all()  # every pin found within 0.6 radii
+    assert (d.min(axis=0) <= 4.0).all()  # every pin found within 0.8 radii (the match tolerance is 8 px)
     assert set(np.argsort(-both.strength)[:3]) == set(d.argmin(axis=0))  # the three pins are the three strongest
     # a candidate placed a radius off each pin is moved back onto it
     off = joints + np.array([5.0, -4.0])

@@ -42,12 +42,19 @@ class RecognitionSettings:
 
     max_joints: int = 12
     """Keep at most this many detections, most probable first."""
-    joint_calibration: tuple[float, float, float] = (0.495, 4.053, -4.216)
+    detection_floor: float = -3.0
+    """Detections of a two-stage model scoring above this are candidates (the
+    paper keeps maxima above 0). The calibrated probability and ``max_joints``
+    decide which reach the optimizer; on the 115 training images of ``mech130``
+    every joint of 99 % of the images is then among the detections (97 % at 0),
+    and on a style family held out of training 92 % (81 % at 0). A first-stage-only
+    model keeps the paper's 0."""
+    joint_calibration: tuple[float, float, float] = (0.309, 6.517, -5.356)
     """Platt scaling of a detection into the probability that it is a joint:
     ``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by
-    logistic regression on the shipped detector's detections (both stages) of the
-    115 training images of ``mechrec synth --preset mech130 --seed 0`` (AUC 0.956;
-    the strength alone 0.955). Beyond the paper, which keeps every maximum above 0."""
+    logistic regression on the shipped detector's detections (both stages, above
+    ``detection_floor``) of the 115 training images of ``mech130`` (AUC 0.987;
+    the strength alone 0.986)."""
     min_probability: float = 0.08
     """Detections less probable than this are dropped before the optimizer."""
     ground_threshold: float = 0.0
@@ -99,14 +106,15 @@ class Prepared:
 def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = RecognitionSettings(),
             progress=None) -> Prepared:
     """Detection and connections (stages 1, 2 and the ground flags of 4)."""
-    from mechrec.vision import detect, ink_gray
+    from mechrec.vision import default_model, detect, ink_gray
     from mechrec.vision._connections import connection_strengths
 
     t0 = time.perf_counter()
     h, w = image.shape[:2]
     if progress is not None:
         progress("detect")
-    det = detect(image, model)
+    floor = settings.detection_floor if (model or default_model()).verifier is not None else 0.0
+    det = detect(image, model, min_strength=floor)
     a, b, c = settings.joint_calibration
     smax = max(float(det.strength.max()), 1e-9) if len(det.strength) else 1.0
     prob = 1.0 / (1.0 + np.exp(-(a * det.strength + b * det.strength / smax + c)))
