@@ -127,7 +127,11 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     if progress is not None:
         progress("connect")
     n = len(xy)
-    conn = connection_strengths(ink_gray(image), xy, strength, radius) if n >= 2 else np.zeros((n, n))
+    # other joints are lightened in proportion to the probability that they are joints
+    # (the second stage's log-odds strengths are not on the [0, 1] scale the cost expects;
+    # on 38 training images of mech130: 13 weak true edges and 30 strong false pairs out
+    # of 213 and 340, against 18 and 28 with the clipped strengths)
+    conn = connection_strengths(ink_gray(image), xy, probability, radius) if n >= 2 else np.zeros((n, n))
     flags = _ground_flags(gstrength, n, settings.ground_threshold)
     if not settings.frame_edges:
         conn[np.ix_(flags, flags)] = 0.0
