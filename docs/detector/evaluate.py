@@ -21,14 +21,14 @@ from pathlib import Path
 import numpy as np
 
 
-def evaluate(model, images):
+def evaluate(model, images, min_strength=0.0):
     from mechrec.vision import detect
     from mechrec.vision._evaluate import score_image
 
     scores, times = [], []
     for img in images:  # loop over images
         t = time.perf_counter()
-        det = detect(img.gray, model)
+        det = detect(img.gray, model, min_strength=min_strength)
         times.append(time.perf_counter() - t)
         scores.append(score_image(det, img.joints, img.ground, name=img.name, style=img.style))
     return scores, times
@@ -43,6 +43,8 @@ def main(argv=None):
     ap.add_argument("--styles", nargs="+", default=None)
     ap.add_argument("--n-train", type=int, default=None, help="use only the first N training images")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--min-strength", type=float, default=0.0,
+                    help="keep detections above this for the PR curve (recall/precision columns stay at > 0)")
     args = ap.parse_args(argv)
 
     from mechrec.vision import DetectorModel, TrainSettings, train
@@ -54,7 +56,7 @@ def main(argv=None):
     results = {}
     if args.model:
         model = DetectorModel.load(args.model)
-        scores, times = evaluate(model, test)
+        scores, times = evaluate(model, test, args.min_strength)
         for style in styles:
             results[style] = summarize([s for s in scores if s.style == style])
         results["all"] = summarize(scores)
@@ -65,7 +67,7 @@ def main(argv=None):
             t = time.perf_counter()
             model = train([im for im in pool if im.style != style], settings=TrainSettings(), rng=args.seed)
             took = time.perf_counter() - t
-            scores, times = evaluate(model, [im for im in test if im.style == style])
+            scores, times = evaluate(model, [im for im in test if im.style == style], args.min_strength)
             results[style] = summarize(scores)
             results[style]["train_s"] = took
             results[style]["median_detect_s"] = float(np.median(times))
@@ -74,10 +76,15 @@ def main(argv=None):
                   f" ground {r['ground_accuracy']:.3f}"
                   f" ({r['true_joints']} joints, {r['images']} images, missed in {r['missed_images']}; "
                   f"train {took:.0f} s)", flush=True)
-    print(f"{'family':10s} {'images':>6s} {'joints':>6s} {'recall':>7s} {'precision':>9s} {'ground acc':>10s}")
+    for r in results.values():
+        c = r["curve"]
+        ok = c["recall"] >= 0.98
+        r["precision_at_recall_0.98"] = float(c["precision"][ok].max()) if ok.any() else 0.0
+    print(f"{'family':10s} {'images':>6s} {'joints':>6s} {'recall':>7s} {'precision':>9s} {'ground acc':>10s} "
+          f"{'P@R0.98':>8s}")
     for style, r in results.items():
         print(f"{style:10s} {r['images']:6d} {r['true_joints']:6d} {r['recall']:7.3f} {r['precision']:9.3f} "
-              f"{r['ground_accuracy']:10.3f}")
+              f"{r['ground_accuracy']:10.3f} {r['precision_at_recall_0.98']:8.3f}")
     if args.out:
         out = Path(args.out)
         plot(results, out / ("pr_curves.png" if not args.model else "pr_curves_shipped.png"),
