@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,7 @@ def main(argv=None):
     ap.add_argument("--styles", nargs="+", default=None)
     ap.add_argument("--n-train", type=int, default=None, help="use only the first N training images")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-second-stage", action="store_true", help="train the first stage only")
     ap.add_argument("--min-strength", type=float, default=0.0,
                     help="keep detections above this for the PR curve (recall/precision columns stay at > 0)")
     args = ap.parse_args(argv)
@@ -50,6 +52,7 @@ def main(argv=None):
     from mechrec.vision import DetectorModel, TrainSettings, train
     from mechrec.vision._data import load_dataset
     from mechrec.vision._evaluate import summarize
+    from mechrec.vision._train_verifier import train_verifier
 
     test = load_dataset(args.test)
     styles = args.styles or sorted({im.style for im in test})
@@ -65,7 +68,11 @@ def main(argv=None):
         pool = load_dataset(args.train)[: args.n_train]
         for style in styles:
             t = time.perf_counter()
-            model = train([im for im in pool if im.style != style], settings=TrainSettings(), rng=args.seed)
+            rng = np.random.default_rng(args.seed)
+            images = [im for im in pool if im.style != style]
+            model = train(images, settings=TrainSettings(), rng=rng)
+            if not args.no_second_stage:
+                model = replace(model, verifier=train_verifier(images, model, rng=rng))
             took = time.perf_counter() - t
             scores, times = evaluate(model, [im for im in test if im.style == style], args.min_strength)
             results[style] = summarize(scores)
