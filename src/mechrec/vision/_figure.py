@@ -12,6 +12,10 @@ from mechrec.errors import InputError
 def heatmap_figure(image: np.ndarray, heat, detections, path, *, title: str | None = None) -> Path:
     """Save (a) the image and (b) the heat map with a box on every detected joint.
 
+    The heat map is the first stage's (HOG-SVM); the boxes and their labels are the
+    final detections (after the second stage, when the model has one), magenta
+    where the joint is a ground pivot.
+
     Parameters
     ----------
     image : (H, W) or (H, W, 3) ndarray
@@ -40,10 +44,11 @@ def heatmap_figure(image: np.ndarray, heat, detections, path, *, title: str | No
         extent = (heat.xs[0] - sx, heat.xs[-1] + sx, heat.ys[-1] + sy, heat.ys[0] - sy)
         shown = np.clip(heat.strength, -2.0, None)
         im = axes[1].imshow(shown, cmap="jet", extent=extent, interpolation="nearest")
-        fig.colorbar(im, ax=axes[1], fraction=0.035, pad=0.02, label="SVM decision value")
+        fig.colorbar(im, ax=axes[1], fraction=0.035, pad=0.02, label="first stage: SVM decision value")
     axes[1].set_xlim(-0.5, w - 0.5)
     axes[1].set_ylim(h - 0.5, -0.5)
-    axes[1].set_title("(b) heat map and maxima" + ("" if title is None else f" — {title}"))
+    axes[1].set_title("(b) heat map; boxes: detected joints, labelled with their strength"
+                      + ("" if title is None else f" — {title}"), fontsize=9)
     for (x, y), s, g, r in zip(detections.xy, detections.strength, detections.ground_strength, detections.radius,
                                strict=True):
         half = 3 * r  # the joint window, in input pixels
