@@ -1,27 +1,9 @@
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
-import pytest
 from PIL import Image
 
 from mechrec.cli import main
-
-_spec = importlib.util.spec_from_file_location("mechrec_test_drawings",
-                                               Path(__file__).parents[1] / "vision" / "drawings.py")
-_drawings = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_drawings)
-
-
-@pytest.fixture(scope="module")
-def drawn_set():
-    return _drawings.drawn_training_set()
-
-
-@pytest.fixture
-def make_four_bar():
-    return _drawings.four_bar
 
 
 def _png(tmp_path, rgb, name="fig.png"):

@@ -1,23 +1,10 @@
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
-import pytest
 from PIL import Image
 
 from mechrec.cli import main
 from mechrec.vision import DetectorModel
-
-_spec = importlib.util.spec_from_file_location("mechrec_test_drawings",
-                                               Path(__file__).parents[1] / "vision" / "drawings.py")
-_drawings = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_drawings)
-
-
-@pytest.fixture
-def make_four_bar():
-    return _drawings.four_bar
 
 
 def _dataset(tmp_path, make_four_bar, n=3):

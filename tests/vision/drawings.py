@@ -1,6 +1,7 @@
 """Linkage-like drawings for the detector tests: pins, links, ground symbols.
 
-Shared with tests/commands/ (loaded by path: the test folders are not packages).
+Loaded by path from tests/conftest.py (the test folders are not packages); its fixtures
+serve the vision and the command tests.
 """
 
 import numpy as np
