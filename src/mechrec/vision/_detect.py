@@ -201,6 +201,24 @@ def _ground_strengths(levels: list[Level], heat: HeatMap, xy: np.ndarray, model:
     return out
 
 
+def first_stage(gray: np.ndarray, model: DetectorModel, min_strength: float):
+    """The HOG-SVM stage on a working image: heat map, mean-shift maxima and a ground scorer.
+
+    Returns
+    -------
+    None when the image is smaller than one window, else
+    ``(heat, xy, strength, radius, ground_at)`` where ``ground_at(xy) -> (n,)``
+    scores the ground window at any points (:func:`_ground_strengths`).
+    """
+    levels = pyramid(gray, model)
+    if not levels:
+        return None
+    heat = combine(levels, gray.shape, model.config.stride)
+    xy, strength, radius = mean_shift_maxima(heat, min_strength=min_strength)
+    return heat, xy, strength, radius, lambda at: _ground_strengths(levels, heat, np.asarray(at, float).reshape(-1, 2),
+                                                                    model)
+
+
 def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strength: float = 0.0,
            return_heat: bool = False, second_stage: bool = True):
     """Find the joints of a linkage image.
@@ -231,23 +249,19 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
     gray = paper_normalize(ink_gray(image))
     shrink = min(1.0, cfg.max_side / max(gray.shape))
     work = rescale(gray, shrink) if shrink < 1 else gray
-    levels = pyramid(work, model)
-    if not levels:
+    verifier = model.verifier if second_stage else None
+    stage = first_stage(work, model, min_strength if verifier is None else verifier.candidate_threshold)
+    if stage is None:
         det = JointDetections(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         heat = HeatMap(np.zeros(0), np.zeros(0), np.zeros((0, 0), np.float32), np.zeros((0, 0), int), np.zeros(0))
         return (det, heat) if return_heat else det
-    heat = combine(levels, work.shape, cfg.stride)
-    verifier = model.verifier if second_stage else None
+    heat, xy, strength, radius, ground_at = stage
     if verifier is None:
-        xy, strength, radius = mean_shift_maxima(heat, min_strength=min_strength)
-        ground = _ground_strengths(levels, heat, xy, model)
+        ground = ground_at(xy)
     else:
         from mechrec.vision._verify import verify
 
-        xy, strength, radius = mean_shift_maxima(heat, min_strength=verifier.candidate_threshold)
-        ground = _ground_strengths(levels, heat, xy, model)
-        xy, strength, ground, radius = verify(work, xy, strength, ground, radius, verifier,
-                                              ground_at=lambda at: _ground_strengths(levels, heat, at, model))
+        xy, strength, ground, radius = verify(work, xy, strength, radius, verifier, ground_at)
         ok = strength >= min_strength
         xy, strength, ground, radius = xy[ok], strength[ok], ground[ok], radius[ok]
     if shrink < 1:  # report in the caller's pixels (pixel-centre convention)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.vision._features import candidate_features, context_features
+from mechrec.vision._features import N_FEATURES, candidate_features, context_features
 from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, typical_radius, verify
 
 TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
@@ -48,18 +48,14 @@ class VerifierSettings:
     l2_regularization: float = 1.0
 
 
-def first_stage(img_gray: np.ndarray, model, threshold: float):
-    """First-stage candidates of one image and a function scoring ground windows at any point."""
-    from mechrec.vision._detect import _ground_strengths, combine, mean_shift_maxima, pyramid
+def _first_stage(gray: np.ndarray, model, threshold: float):
+    """``(xy, strength, radius, ground_at)`` of :func:`mechrec.vision._detect.first_stage` (empty when it has none)."""
+    from mechrec.vision._detect import first_stage
 
-    levels = pyramid(img_gray, model)
-    if not levels:
-        z = np.zeros(0)
-        return np.zeros((0, 2)), z, z, z, lambda xy: np.zeros(len(xy))
-    heat = combine(levels, img_gray.shape, model.config.stride)
-    xy, s, r = mean_shift_maxima(heat, min_strength=threshold)
-    g = _ground_strengths(levels, heat, xy, model)
-    return xy, s, g, r, lambda at: _ground_strengths(levels, heat, np.asarray(at, float).reshape(-1, 2), model)
+    stage = first_stage(gray, model, threshold)
+    if stage is None:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0), lambda at: np.zeros(len(at))
+    return stage[1:]
 
 
 def _jittered(joints: np.ndarray, radius: float, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -71,14 +67,13 @@ def _jittered(joints: np.ndarray, radius: float, k: int, rng: np.random.Generato
 
 def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generator):
     """Joint-verifier ``(X, y)`` and ground-verifier ``(Xg, yg)`` samples of one training image."""
-    xy, s, g, r, ground_at = first_stage(img.gray, model, settings.candidate_threshold)
+    xy, s, r, ground_at = _first_stage(img.gray, model, settings.candidate_threshold)
     order = np.argsort(-s, kind="stable")[: settings.max_candidates]
-    xy, s, g, r = xy[order], s[order], g[order], r[order]
-    n_f = candidate_features(img.gray, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 6))).shape[1]
-    empty = (np.zeros((0, n_f), np.float32), np.zeros(0, bool))
+    xy, s, r = xy[order], s[order], r[order]
+    empty = (np.zeros((0, N_FEATURES), np.float32), np.zeros(0, bool))
     if not len(xy) or not len(img.joints):
         return empty, empty
-    context = context_features(s, g, r)
+    context = context_features(s, ground_at(xy), r)
     r = np.full(len(r), typical_radius(s, r))  # described at the figure's pin size, as in verify()
     pos, feats = offsets_features(img.gray, xy, r, context, TRAIN_OFFSETS)
     pos = pos.reshape(-1, 2)
@@ -120,8 +115,8 @@ def calibration_shift(images, model, verifier: Verifier, target_recall: float) -
 
     best = []
     for img in images:  # loop over images
-        xy, s, g, r, ground_at = first_stage(img.gray, model, verifier.candidate_threshold)
-        vxy, vs, _, _ = verify(img.gray, xy, s, g, r, verifier, ground_at=ground_at)
+        xy, s, r, ground_at = _first_stage(img.gray, model, verifier.candidate_threshold)
+        vxy, vs, _, _ = verify(img.gray, xy, s, r, verifier, ground_at)
         match = greedy_match(vxy, vs, img.joints, tolerance(img.joints))
         got = np.full(len(img.joints), -np.inf)
         got[match[match >= 0]] = vs[match >= 0]

@@ -205,19 +205,19 @@ def merge(xy: np.ndarray, score: np.ndarray, radius: np.ndarray, reach: float) -
     return order[np.array(keep, dtype=int)]
 
 
-def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, ground_strength: np.ndarray, radius: np.ndarray,
-           verifier: Verifier, ground_at=None):
+def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.ndarray, verifier: Verifier,
+           ground_at):
     """Run the second stage on one image's first-stage candidates.
 
     Parameters
     ----------
     gray : (H, W) ndarray
         Working image (ink dark).
-    xy, strength, ground_strength, radius : first-stage candidates (working pixels).
+    xy, strength, radius : first-stage candidates (working pixels).
     verifier : Verifier
-    ground_at : callable, optional
-        ``ground_at(xy) -> (n,)`` first-stage ground scores at new positions
-        (default: keep each candidate's own).
+    ground_at : callable
+        ``ground_at(xy) -> (n,)`` first-stage ground scores at any points; called
+        only for the candidates the second stage looks at.
 
     Returns
     -------
@@ -225,17 +225,15 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, ground_streng
     """
     keep = np.argsort(-strength, kind="stable")
     keep = keep[strength[keep] > verifier.candidate_threshold][: verifier.max_candidates]
-    xy, strength, ground_strength, radius = xy[keep], strength[keep], ground_strength[keep], radius[keep]
+    xy, strength, radius = xy[keep], strength[keep], radius[keep]
     if not len(xy):
-        return xy.reshape(0, 2), strength, ground_strength, radius
-    context = context_features(strength, ground_strength, radius)
+        return xy.reshape(0, 2), strength, np.zeros(0), radius
+    context = context_features(strength, ground_at(xy), radius)
     radius = np.full(len(xy), typical_radius(strength, radius))
     xy, score = recentre(gray, xy, radius, context, verifier.joint)
     score = score + verifier.shift
     kept = merge(xy, score, radius, verifier.merge_radii)
-    xy, score, radius, context = xy[kept], score[kept], radius[kept], context[kept]
-    if ground_at is not None:
-        context = context.copy()
-        context[:, 1] = ground_at(xy)
+    xy, score, radius, context = xy[kept], score[kept], radius[kept], context[kept].copy()
+    context[:, 1] = ground_at(xy)
     ground = verifier.ground.decision_function(candidate_features(gray, xy, radius, context))
     return xy, score, ground, radius
