@@ -16,15 +16,18 @@ def cli(*args, timeout=300):
     return subprocess.run([sys.executable, "-m", "mechrec", *args], capture_output=True, text=True, timeout=timeout)
 
 
-def _truth_prepared(image, ann):
+def _truth_prepared(image, ann, *, learned=False):
     """The deterministic stages with perfect detections: the true joints."""
-    from mechrec.vision import ink_gray
+    from mechrec.vision import default_model, ink_gray, paper_normalize
     from mechrec.vision._connections import connection_strengths
 
     m = ann.mechanism
     n = m.n_joints
     gray = ink_gray(np.asarray(image, np.float32) / 255.0)
-    conn = connection_strengths(gray, m.positions, np.ones(n), ann.extra["pin_radius"])
+    if learned:
+        conn = default_model().links.strengths(paper_normalize(gray), m.positions, np.ones(n), ann.extra["pin_radius"])
+    else:
+        conn = connection_strengths(gray, m.positions, np.ones(n), ann.extra["pin_radius"])
     ground = np.array([j.ground for j in m.joints])
     conn[np.ix_(ground, ground)] = 0
     return Prepared(ann.width, ann.height, m.positions, np.ones(n), np.where(ground, 1.0, -1.0),
@@ -35,10 +38,11 @@ def _truth_prepared(image, ann):
     ("four-bar", "schematic", 5), ("four-bar", "colour", 2), ("watt-binary-ground", "outline", 4),
     ("stephenson-ternary-ground", "plate", 8), ("eight-bar-05", "scan", 1),
 ])
-def test_connections_optimizer_and_ranking_find_the_truth_first(topology, style, seed):
+@pytest.mark.parametrize("learned", [False, True], ids=["paper-connections", "learned-connections"])
+def test_connections_optimizer_and_ranking_find_the_truth_first(topology, style, seed, learned):
     # Stages 2-4 on rendered figures, given the true joints: the truth ranks first.
     image, ann = render_example(topology, style=style, rng=seed, width=800, height=600)
-    cands = optimize(_truth_prepared(image, ann), rng=0)
+    cands = optimize(_truth_prepared(image, ann, learned=learned), rng=0)
     assert first_match([c.mechanism for c in cands], ann.mechanism) == 1
 
 

@@ -59,7 +59,7 @@ def four_bar(rng, *, shape=(240, 320), radius=5.0, ink=(0.0, 0.0, 0.0)):
     ground = np.array([True, False, False, True])
     img = draw(pts, [(0, 1), (1, 2), (2, 3)], ground, shape=shape, radius=radius, ink=ink)
     gray = img.min(axis=2)
-    return img, TrainingImage(gray, pts, ground, radius, name="drawn")
+    return img, TrainingImage(gray, pts, ground, radius, name="drawn", edges=((0, 1), (1, 2), (2, 3)))
 
 
 def drawn_training_set():

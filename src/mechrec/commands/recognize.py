@@ -18,6 +18,8 @@ def configure(p):
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--runs", type=int, default=1, metavar="R", help="independent NSGA-II runs merged (default 1)")
     p.add_argument("--top", type=int, default=10, metavar="K", help="candidates kept (default 10)")
+    p.add_argument("--paper-connections", action="store_true",
+                   help="connection strengths from the paper's geodesic time, not the model's connection classifier")
 
 
 def run(args) -> int:
@@ -34,7 +36,7 @@ def run(args) -> int:
         if out and not Path(out).resolve().parent.is_dir():
             raise InputError(f"folder {Path(out).parent} does not exist", path=out)
     model = DetectorModel.load(args.model) if args.model else None
-    settings = RecognitionSettings(runs=args.runs, top=args.top)
+    settings = RecognitionSettings(runs=args.runs, top=args.top, learned_links=not args.paper_connections)
     rec = recognize_image(args.image, model=model, settings=settings, rng=args.seed)
     print(summary(rec))
     if args.json:

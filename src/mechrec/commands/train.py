@@ -5,7 +5,9 @@ or those a split file lists, samples positive windows on the joints in six
 orientations and random non-overlapping negatives, fits a linear SVM (C = 0.01),
 mines hard negatives and refits (the first stage, the paper's); then trains the
 second stage, boosted trees that verify and re-centre the first stage's candidates
-from the pin's shape (--no-second-stage to skip it). Writes an .npz model (no
+from the pin's shape (--no-second-stage to skip it), and last a classifier of which
+detected joints share a rigid body, from ink along and beside the segment between
+them and the paper's geodesic time (--no-links to skip it). Writes an .npz model (no
 pickles). The same data and seed give the same model. The shipped model was
 trained with
 
@@ -25,7 +27,9 @@ def configure(p):
     p.add_argument("--C", type=float, default=0.01, help="SVM regularisation (default 0.01, the paper's)")
     p.add_argument("--hard-rounds", type=int, default=1, metavar="K", help="rounds of hard-negative mining (default 1)")
     p.add_argument("--no-second-stage", action="store_true",
-                   help="train the HOG-SVM stage only (the paper's detector)")
+                   help="train the HOG-SVM stage only (the paper's detector; no connection classifier either)")
+    p.add_argument("--no-links", action="store_true",
+                   help="no connection classifier (recognition then uses the paper's geodesic strengths)")
     p.add_argument("--force", action="store_true", help="overwrite MODEL.npz if it exists")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -36,7 +40,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from mechrec.errors import InputError
-    from mechrec.vision import TrainSettings, train
+    from mechrec.vision import TrainSettings
     from mechrec.vision._data import load_dataset
 
     out = Path(args.out)
@@ -55,26 +59,22 @@ def run(args) -> int:
     argv = ["mechrec", "train", *sys.argv[2:]] if len(sys.argv) > 1 and sys.argv[1] == "train" else None
     info = {"command": shlex.join(argv) if argv else None, "seed": args.seed, "n_images": len(images),
             "styles": sorted({im.style for im in images if im.style}), "C": args.C, "hard_rounds": args.hard_rounds}
-    import dataclasses
+    from mechrec.vision._stages import train_detector
 
-    import numpy as np
-
-    rng = np.random.default_rng(args.seed)
-    model = train(images, settings=settings, rng=rng, progress=not args.no_progress, info=info)
-    if not args.no_second_stage:
-        from mechrec.vision._train_verifier import train_verifier
-
-        try:
-            verifier = train_verifier(images, model, rng=rng, progress=not args.no_progress)
-        except ValueError as exc:
-            raise InputError(f"cannot train the second stage: {exc}", path=args.data) from None
-        model = dataclasses.replace(model, verifier=verifier,
-                                    info={**model.info, "second_stage_shift": verifier.shift})
+    try:
+        model = train_detector(images, settings=settings, second_stage=not args.no_second_stage,
+                               links=not (args.no_second_stage or args.no_links), rng=args.seed,
+                               progress=not args.no_progress, info=info)
+    except ValueError as exc:
+        raise InputError(f"cannot train the model: {exc}", path=args.data) from None
+    if "links_skipped" in model.info:
+        print(f"mechrec: warning: no connection classifier ({model.info['links_skipped']})", file=sys.stderr)
     tmp = out.with_name(f".{out.name}.tmp.npz")
     model.save(tmp)
     tmp.replace(out)
     size = out.stat().st_size
     print(f"{out}: trained on {len(images)} images, {model.info['joint_windows']} joint and "
           f"{model.info['ground_windows']} ground windows"
-          f"{'' if model.verifier is None else ', second stage'}, {size / 1024:.0f} KB")
+          f"{'' if model.verifier is None else ', second stage'}"
+          f"{'' if model.links is None else ', connection classifier'}, {size / 1024:.0f} KB")
     return 0

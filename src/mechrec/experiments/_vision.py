@@ -290,20 +290,12 @@ def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out
     train_stems, test_stems = read_splits(split, held_out)
     model_path = Path(model) if model else out / "model.npz"
     if model is None and not model_path.exists():
-        from mechrec.vision import train
         from mechrec.vision._data import load_training_image
+        from mechrec.vision._stages import train_detector
 
         images = [load_training_image(Path(data_dir) / f"{s}.json") for s in train_stems]
-        import dataclasses
-
-        import numpy as np
-
-        from mechrec.vision._train_verifier import train_verifier
-
-        rng = np.random.default_rng(seed)
-        detector = train(images, rng=rng, progress=progress,
-                         info={"study": "vision", "split": str(split), "held_out": held_out, "seed": seed})
-        detector = dataclasses.replace(detector, verifier=train_verifier(images, detector, rng=rng, progress=progress))
+        detector = train_detector(images, rng=seed, progress=progress,
+                                  info={"study": "vision", "split": str(split), "held_out": held_out, "seed": seed})
         tmp = out / ".model.tmp.npz"
         detector.save(tmp)
         tmp.replace(model_path)

@@ -7,8 +7,12 @@
    strength and pin radius, in the input image's pixels. Detections are capped at
    ``max_joints`` strongest (the genome grows as N², and the paper's method cannot
    use more than a few spurious joints anyway).
-2. **Connections** (:func:`mechrec.vision.connection_strengths`): the normalised
-   geodesic time of every pair, mapped to a strength in [0, 1].
+2. **Connections**: the probability that two detected joints share a rigid body,
+   from the model's connection classifier (:mod:`mechrec.vision._links`: the
+   paper's normalised geodesic time among two dozen cues of ink along and beside
+   the segment between them); for a model without one, or with
+   ``learned_links=False``, the paper's normalised geodesic time mapped to [0, 1]
+   (:func:`mechrec.vision.connection_strengths`).
 3. **Optimisation** (:func:`mechrec.evolve.recognize`): NSGA-II with the paper's
    Table 1, ``runs`` independent runs merged, post-processed (§3.2.4).
 4. **Ground flags**: a candidate's joint is flagged ground when the ground-pivot
@@ -34,6 +38,7 @@ from mechrec.model import (
     scaled_d_min,
 )
 from mechrec.recognition._ranking import rerank
+from mechrec.vision._links import JOINT_CALIBRATION, select_detections
 
 
 @dataclass(frozen=True)
@@ -49,14 +54,15 @@ class RecognitionSettings:
     every joint of 99 % of the images is then among the detections (97 % at 0),
     and on a style family held out of training 92 % (81 % at 0). A first-stage-only
     model keeps the paper's 0."""
-    joint_calibration: tuple[float, float, float] = (0.309, 6.517, -5.356)
-    """Platt scaling of a detection into the probability that it is a joint:
-    ``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by
-    logistic regression on the shipped detector's detections (both stages, above
-    ``detection_floor``) of the 115 training images of ``mech130`` (AUC 0.987;
-    the strength alone 0.986)."""
+    joint_calibration: tuple[float, float, float] = JOINT_CALIBRATION
+    """Platt scaling of a detection into the probability that it is a joint
+    (:data:`mechrec.vision._links.JOINT_CALIBRATION`)."""
     min_probability: float = 0.08
     """Detections less probable than this are dropped before the optimizer."""
+    learned_links: bool = True
+    """Use the model's learned connection classifier (:mod:`mechrec.vision._links`)
+    when it has one; otherwise, or when False, the paper's geodesic time (with the
+    straight-segment coverage of :mod:`mechrec.vision._connections`)."""
     ground_threshold: float = 0.0
     """Ground-pivot decision value above which a joint is flagged ground."""
     runs: int = 1
@@ -106,7 +112,7 @@ class Prepared:
 def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = RecognitionSettings(),
             progress=None) -> Prepared:
     """Detection and connections (stages 1, 2 and the ground flags of 4)."""
-    from mechrec.vision import default_model, detect, ink_gray
+    from mechrec.vision import default_model, detect, ink_gray, paper_normalize
     from mechrec.vision._connections import connection_strengths
 
     t0 = time.perf_counter()
@@ -115,13 +121,9 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
         progress("detect")
     floor = settings.detection_floor if (model or default_model()).verifier is not None else 0.0
     det = detect(image, model, min_strength=floor)
-    a, b, c = settings.joint_calibration
-    smax = max(float(det.strength.max()), 1e-9) if len(det.strength) else 1.0
-    prob = 1.0 / (1.0 + np.exp(-(a * det.strength + b * det.strength / smax + c)))
-    keep = np.argsort(-prob, kind="stable")[: settings.max_joints]
-    keep = keep[prob[keep] >= settings.min_probability]
+    keep, probability = select_detections(det.strength, calibration=settings.joint_calibration,
+                                          max_joints=settings.max_joints, min_probability=settings.min_probability)
     xy, strength = det.xy[keep], det.strength[keep]
-    probability = prob[keep]
     gstrength, radius = det.ground_strength[keep], det.radius[keep]
     t1 = time.perf_counter()
     if progress is not None:
@@ -131,7 +133,13 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     # (the second stage's log-odds strengths are not on the [0, 1] scale the cost expects;
     # on 38 training images of mech130: 13 weak true edges and 30 strong false pairs out
     # of 213 and 340, against 18 and 28 with the clipped strengths)
-    conn = connection_strengths(ink_gray(image), xy, probability, radius) if n >= 2 else np.zeros((n, n))
+    links = (model or default_model()).links if settings.learned_links else None
+    if n < 2:
+        conn = np.zeros((n, n))
+    elif links is not None:
+        conn = links.strengths(paper_normalize(ink_gray(image)), xy, probability, radius)
+    else:
+        conn = connection_strengths(ink_gray(image), xy, probability, radius)
     flags = _ground_flags(gstrength, n, settings.ground_threshold)
     if not settings.frame_edges:
         conn[np.ix_(flags, flags)] = 0.0

@@ -104,7 +104,7 @@ def load_training_image(ann_path) -> TrainingImage:
     marks = ann.extra.get("distractors") or []
     ignore = np.array([m[:2] for m in marks if isinstance(m, list) and len(m) >= 2], float).reshape(-1, 2)
     return TrainingImage(gray, joints, np.asarray(ground, bool), float(radius), name=ann_path.stem, style=ann.style,
-                         ignore=ignore)
+                         ignore=ignore, edges=ann.mechanism.edges)
 
 
 def load_dataset(data_dir, split=None, *, progress: bool = False) -> list[TrainingImage]:

@@ -92,6 +92,7 @@ class DetectorModel:
     ground_bias: float
     info: dict[str, Any] = field(default_factory=dict, compare=False)
     verifier: Any = field(default=None, compare=False)  # mechrec.vision._verify.Verifier or None
+    links: Any = field(default=None, compare=False)  # mechrec.vision._links.LinkModel or None
 
     def windows(self) -> dict[str, tuple[np.ndarray, float]]:
         return {"joint": (self.joint_weights, self.joint_bias), "ground": (self.ground_weights, self.ground_bias)}
@@ -112,6 +113,7 @@ class DetectorModel:
                 ground_weights=self.ground_weights.astype(np.float32),
                 ground_bias=np.array(self.ground_bias, np.float64),
                 **({} if self.verifier is None else self.verifier.to_arrays()),
+                **({} if self.links is None else self.links.to_arrays()),
             )
         return path
 
@@ -128,7 +130,7 @@ class DetectorModel:
                 config = DetectorConfig.from_dict(json.loads(str(z["config"])))
                 model = cls(config, z["joint_weights"].astype(np.float32), float(z["joint_bias"]),
                             z["ground_weights"].astype(np.float32), float(z["ground_bias"]),
-                            json.loads(str(z["info"])), _load_verifier(z))
+                            json.loads(str(z["info"])), _load_verifier(z), _load_links(z))
         except InputError:
             raise
         except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
@@ -148,6 +150,17 @@ def _load_verifier(z):
     from mechrec.vision._verify import Verifier
 
     return Verifier.from_arrays(z)
+
+
+def _load_links(z):
+    """The learned connection model stored in an open model file, or None."""
+    if "link_features" not in z.files:
+        return None
+    from mechrec.vision._links import N_LINK_FEATURES, LinkModel
+
+    if int(z["link_features"]) != N_LINK_FEATURES:
+        raise ValueError(f"its connection model has {int(z['link_features'])} features, this mechrec {N_LINK_FEATURES}")
+    return LinkModel.from_arrays(z)
 
 
 def default_model_path() -> Path:

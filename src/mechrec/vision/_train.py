@@ -87,6 +87,7 @@ class TrainingImage:
     name: str = ""
     style: str | None = None
     ignore: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (k, 2) pin-like marks, not negatives
+    edges: tuple = ()  # (i, j) pairs of joints on one rigid body (the connection model's labels)
 
 
 @dataclass

@@ -1,0 +1,108 @@
+"""Connection strengths on a test set: the paper's geodesic time against the learned classifier.
+
+For every test image the model's detections are kept as recognition keeps them,
+annotated joints are matched to detections, and every pair of matched joints is
+scored twice: by the paper's strength (normalised geodesic time times the straight
+segment's ink coverage, :func:`mechrec.vision.connection_strengths`) and by the
+model's connection classifier (:mod:`mechrec.vision._links`). A true edge below 0.5
+is "weak", a pair on two bodies above 0.5 is "strong": both mislead the optimizer.
+
+    python docs/connections/evaluate.py --data /tmp/det-test --out docs/connections
+    python docs/connections/evaluate.py --data /tmp/det-test --loso /tmp/det-train --out docs/connections
+
+``--loso TRAIN`` also trains a classifier on TRAIN's images of all style families but
+one, for each family in turn, and scores it on that family's test images: how the
+classifier does on a kind of drawing it has never seen.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def score(images, model, *, progress=True):
+    """Per pair: style, label, paper strength, features."""
+    from tqdm import tqdm
+
+    from mechrec.vision._connections import connection_strengths
+    from mechrec.vision._train_links import image_pairs
+
+    rows = []
+    for img in tqdm(images, desc="pairs", disable=not progress, unit="img"):
+        X, y, pairs, (xy, prob, radius) = image_pairs(img, model, return_detections=True)
+        if not len(y):
+            continue
+        paper = connection_strengths(img.gray, xy, prob, radius)[pairs[:, 0], pairs[:, 1]]
+        rows.append((np.full(len(y), img.style), y, paper, X))
+    styles, y, paper, X = (np.concatenate(c) for c in zip(*rows, strict=True))
+    return styles, y, paper, X
+
+
+def counts(y, s):
+    from sklearn.metrics import roc_auc_score
+
+    return {"pairs": len(y), "edges": int(y.sum()), "weak_edges": int(np.sum(y & (s < 0.5))),
+            "strong_non_edges": int(np.sum(~y & (s > 0.5))),
+            "auc": float(roc_auc_score(y, s)) if 0 < y.sum() < len(y) else None}
+
+
+def table(results, methods):
+    head = "| style | pairs | " + " | ".join(f"{m}: weak edges / strong non-edges / AUC" for m in methods) + " |"
+    lines = [head, "|" + "---|" * (2 + len(methods))]
+    for style, r in results.items():
+        cells = [f"{r[m]['weak_edges']} / {r[m]['strong_non_edges']} / {r[m]['auc']:.3f}" for m in methods]
+        lines.append(f"| {style} | {r[methods[0]]['pairs']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", required=True, help="annotated test images (mechrec synth output)")
+    p.add_argument("--model", default=None, help="detector model with a connection classifier (default: shipped)")
+    p.add_argument("--loso", default=None, metavar="TRAIN", help="also score leave-one-style-out classifiers")
+    p.add_argument("--n", type=int, default=None, help="use the first N test images")
+    p.add_argument("--out", default="docs/connections")
+    args = p.parse_args(argv)
+
+    from mechrec.vision import DetectorModel, default_model
+    from mechrec.vision._data import load_dataset
+
+    model = DetectorModel.load(args.model) if args.model else default_model()
+    if model.links is None:
+        sys.exit(f"evaluate.py: error: {args.model or 'the shipped model'}: has no connection classifier")
+    test = load_dataset(args.data, progress=True)[: args.n]
+    styles, y, paper, X = score(test, model)
+    learned = 1.0 / (1.0 + np.exp(-model.links.trees.decision_function(X)))
+    sets = {"paper": paper, "learned": learned}
+    if args.loso:
+        from sklearn.ensemble import HistGradientBoostingClassifier
+
+        from mechrec.vision._train_links import LinkSettings
+
+        tr_styles, tr_y, _, tr_X = score(load_dataset(args.loso, progress=True), model)
+        loso = np.zeros(len(y))
+        ls = LinkSettings()
+        for st in np.unique(styles):
+            clf = HistGradientBoostingClassifier(max_iter=ls.max_iter, max_leaf_nodes=ls.max_leaf_nodes,
+                                                 learning_rate=ls.learning_rate, l2_regularization=ls.l2_regularization,
+                                                 early_stopping=False, random_state=0)
+            clf.fit(tr_X[tr_styles != st], tr_y[tr_styles != st])
+            loso[styles == st] = clf.predict_proba(X[styles == st])[:, 1]
+        sets["learned, style held out"] = loso
+    results = {str(st): {m: counts(y[styles == st], s[styles == st]) for m, s in sets.items()}
+               for st in np.unique(styles)}
+    results["all"] = {m: counts(y, s) for m, s in sets.items()}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps({"data": args.data, "images": len(test), "results": results},
+                                                 indent=1))
+    print(table(results, list(sets)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,221 @@
+"""Learned connection strengths: which detected joints share a rigid body.
+
+Beyond the paper. The paper's connection strength (§3.1.2) is one number, the
+normalised geodesic time between two joints; :mod:`mechrec.vision._connections`
+computes it and a straight-segment ink coverage. Both fail on the same drawings:
+links drawn as two thin parallel outlines (the straight segment between their pins
+runs over the paper inside the outline), outlined plates (their edges run a pin
+radius or more outside the pins), and pairs of neighbouring bodies whose strokes
+touch at the shared pin (the geodesic path runs along both). What tells them apart
+is the combination of cues, so this module describes each pair with a few dozen
+of them (:func:`pair_features`) and a boosted-tree classifier trained on rendered
+figures (:func:`mechrec.vision._train_links.train_links`) turns them into the
+probability that the two joints are on one body. That probability is the
+connection strength the optimizer sees (:class:`LinkModel`).
+
+Features of a pair (i, j), lengths in the figure's typical pin radius ``R``:
+
+* the paper's normalised geodesic time ``tau`` and its strength ``exp(-tau/0.08)``;
+* mean ink along the straight segment between the two free discs on four maps
+  (raw ink; thin enclosed strips filled; filled and widened by R/2; every enclosed
+  region filled, which makes the inside of an outlined plate or bar ink), and the
+  longest stretch of paper on the filled map;
+* the best mean ink along segments offset sideways by ±1, ±2 and ±3 R (the edges
+  of outlined bars and plates), and whether both sides have one;
+* the pair's distance and how many other detections (weighted by their
+  probability) lie near the segment (a third pin in the way);
+* relational cues: the pair's geodesic strength and coverage relative to the best
+  of each joint's other pairs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mechrec.vision._connections import (
+    ConnectionSettings,
+    _fill_thin_holes,
+    _frame,
+    _lighten,
+    _min_pool,
+    cost_image,
+    geodesic_times,
+)
+
+OFFSETS = (1.0, 2.0, 3.0)
+FEATURE_NAMES = (
+    "tau", "geodesic", "ink_raw", "ink_filled", "ink_band", "ink_enclosed", "gap_filled",
+    *(f"side_{o:g}_best" for o in OFFSETS), *(f"side_{o:g}_both" for o in OFFSETS),
+    "distance", "between", "near",
+    "geodesic_rel_i", "geodesic_rel_j", "band_rel_i", "band_rel_j", "ink_band_x_geodesic",
+)
+N_LINK_FEATURES = len(FEATURE_NAMES)
+
+
+def _sample(ink: np.ndarray, a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
+    """Values of ``ink`` at ``k`` points from ``a`` to ``b`` (bilinear), shape (k,)."""
+    from scipy import ndimage as ndi
+
+    t = np.linspace(0.0, 1.0, k)
+    line = a + t[:, None] * (b - a)
+    return ndi.map_coordinates(ink, [line[:, 1], line[:, 0]], order=1, mode="nearest")
+
+
+def _longest_run(below: np.ndarray) -> int:
+    """Length of the longest run of True in a 1-D bool array."""
+    if not below.any():
+        return 0
+    d = np.diff(np.concatenate([[0], below.astype(np.int8), [0]]))
+    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
+    return int((ends - starts).max())
+
+
+def pair_features(
+    gray: np.ndarray,
+    xy: np.ndarray,
+    probability: np.ndarray,
+    radius: np.ndarray | float,
+    *,
+    settings: ConnectionSettings | None = None,
+) -> np.ndarray:
+    """Features of every pair ``i < j`` in ``np.triu_indices(N, 1)`` order, (N(N-1)/2, F).
+
+    Parameters
+    ----------
+    gray : (H, W) float ndarray
+        Grayscale image in [0, 1], white 1, ink 0.
+    xy : (N, 2) float ndarray
+        Joint positions (x, y) in pixels of ``gray``.
+    probability : (N,) float ndarray
+        Probability that each detection is a joint (lightens its patch, as in §3.1.2).
+    radius : float or (N,) float ndarray
+        Detected pin radius of each joint in pixels.
+    """
+    from scipy import ndimage as ndi
+
+    settings = ConnectionSettings() if settings is None else settings
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    n = len(xy)
+    iu = np.triu_indices(n, 1)
+    out = np.zeros((len(iu[0]), N_LINK_FEATURES))
+    if n < 2:
+        return out
+    prob = np.clip(np.asarray(probability, float), 0.0, 1.0)
+    tau = geodesic_times(gray, xy, prob, radius, settings=settings)
+    geo = np.exp(-tau / settings.tau_scale)
+
+    f, pts, rd, r = _frame(gray, xy, radius, settings)
+    cost = _min_pool(cost_image(gray, gamma=1.0), f)
+    ink0 = cost < 0.5
+    filled = _fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
+    enclosed = ndi.binary_fill_holes(ink0)
+    band = max(1, round(0.5 * r))
+    maps = {
+        "raw": 1.0 - cost,
+        "filled": filled.astype(float),
+        "band": ndi.grey_dilation(filled.astype(float), footprint=np.ones((2 * band + 1,) * 2, bool)),
+        "enclosed": enclosed.astype(float),
+    }
+    for name in maps:
+        maps[name] = 1.0 - _lighten(1.0 - maps[name], pts, rd, prob, settings.light_gain)
+
+    band_cov = np.zeros((n, n))
+    for row, (i, j) in enumerate(zip(*iu, strict=True)):
+        v = pts[j] - pts[i]
+        d = float(np.hypot(*v))
+        feats = out[row]
+        feats[0], feats[1] = tau[i, j], geo[i, j]
+        feats[13] = d / max(r, 1e-9)
+        free = d - rd[i] - rd[j]
+        if free <= 1.0:
+            feats[2:6] = 1.0
+            feats[7:13] = 1.0
+            band_cov[i, j] = band_cov[j, i] = 1.0
+        else:
+            u = v / d
+            a, b = pts[i] + u * rd[i], pts[j] - u * rd[j]
+            k = max(4, int(free))
+            vals = {name: _sample(m, a, b, k) for name, m in maps.items()}
+            feats[2:6] = [float(vals[m].mean()) for m in ("raw", "filled", "band", "enclosed")]
+            feats[6] = _longest_run(vals["filled"] < 0.5) / max(r, 1e-9)
+            normal = np.array([-u[1], u[0]])
+            for q, o in enumerate(OFFSETS):
+                s = [float(_sample(maps["band"], a + sign * o * r * normal, b + sign * o * r * normal, k).mean())
+                     for sign in (1.0, -1.0)]
+                feats[7 + q], feats[10 + q] = max(s), min(s)
+            band_cov[i, j] = band_cov[j, i] = feats[4]
+        # other detections near the segment's interior
+        others = np.setdiff1d(np.arange(n), [i, j])
+        if len(others) and d > 0:
+            w = pts[others] - pts[i]
+            t = (w @ v) / (d * d)
+            perp = np.abs(w @ np.array([-v[1], v[0]])) / d
+            inside = (t > 0.05) & (t < 0.95)
+            feats[14] = float(np.sum((inside & (perp < 1.5 * r)) * prob[others]))
+            feats[15] = float(np.sum((inside & (perp < 4.0 * r)) * prob[others]))
+    geo_off = geo.copy()
+    np.fill_diagonal(geo_off, 0.0)
+    np.fill_diagonal(band_cov, 0.0)
+    best_geo = geo_off.max(axis=1)
+    best_band = band_cov.max(axis=1)
+    i, j = iu
+    out[:, 16] = geo[i, j] / np.maximum(best_geo[i], 1e-6)
+    out[:, 17] = geo[i, j] / np.maximum(best_geo[j], 1e-6)
+    out[:, 18] = band_cov[i, j] / np.maximum(best_band[i], 1e-6)
+    out[:, 19] = band_cov[i, j] / np.maximum(best_band[j], 1e-6)
+    out[:, 20] = out[:, 4] * out[:, 1]
+    return out
+
+
+@dataclass(frozen=True)
+class LinkModel:
+    """Boosted trees mapping :func:`pair_features` to the log-odds of a shared body."""
+
+    trees: object  # mechrec.vision._verify.Trees
+
+    def strengths(self, gray, xy, probability, radius) -> np.ndarray:
+        """Symmetric (N, N) connection strengths in [0, 1] (probabilities), zero diagonal."""
+        n = len(np.asarray(xy).reshape(-1, 2))
+        s = np.zeros((n, n))
+        if n < 2:
+            return s
+        z = self.trees.decision_function(pair_features(gray, xy, probability, radius))
+        iu = np.triu_indices(n, 1)
+        s[iu] = 1.0 / (1.0 + np.exp(-z))
+        return s + s.T
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {**self.trees.to_arrays("link"), "link_features": np.array(N_LINK_FEATURES)}
+
+    @classmethod
+    def from_arrays(cls, z) -> LinkModel:
+        from mechrec.vision._verify import Trees
+
+        return cls(Trees.from_arrays(z, "link"))
+
+
+JOINT_CALIBRATION = (0.309, 6.517, -5.356)
+"""Platt scaling of a two-stage detection into the probability that it is a joint:
+``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by logistic
+regression on the shipped detector's detections (both stages, strength above -3) of
+the 115 training images of ``mech130`` (AUC 0.987; the strength alone 0.986)."""
+
+
+def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,
+                      min_probability: float = 0.08) -> tuple[np.ndarray, np.ndarray]:
+    """Which detections reach the optimizer: indices (most probable first) and probabilities.
+
+    The probability is :data:`JOINT_CALIBRATION`'s; at most ``max_joints`` detections
+    with probability at least ``min_probability`` are kept.
+    """
+    strength = np.asarray(strength, float)
+    if not len(strength):
+        return np.zeros(0, int), np.zeros(0)
+    a, b, c = calibration
+    smax = max(float(strength.max()), 1e-9)
+    prob = 1.0 / (1.0 + np.exp(-np.clip(a * strength + b * strength / smax + c, -50.0, 50.0)))
+    keep = np.argsort(-prob, kind="stable")[:max_joints]
+    keep = keep[prob[keep] >= min_probability]
+    return keep, prob[keep]

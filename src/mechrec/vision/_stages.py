@@ -1,0 +1,49 @@
+"""Training every learned part of a detector model, in order, from one random stream."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+
+def train_detector(images, *, settings=None, second_stage: bool = True, links: bool = True, rng=None,
+                   progress: bool = False, info: dict | None = None):
+    """Train the detector model's stages on annotated images.
+
+    1. the first stage, HOG + linear SVM with hard-negative mining (the paper's,
+       :func:`mechrec.vision.train`);
+    2. the second stage, boosted trees that verify and re-centre its candidates
+       (:func:`mechrec.vision._train_verifier.train_verifier`), unless
+       ``second_stage`` is False;
+    3. the connection classifier (:func:`mechrec.vision._train_links.train_links`)
+       on the detections of the first two, unless ``links`` is False. When the
+       images show too few detected joint pairs of one kind to train it, the model
+       has none (recognition then uses the paper's geodesic strengths) and
+       ``info["links_skipped"]`` says why.
+
+    The stages draw from one generator in this order, so a model trained with
+    ``links=False`` has the same first two stages as one trained with it.
+
+    Raises
+    ------
+    ValueError
+        When the images cannot train one of the detector's stages (a single class of samples).
+    """
+    from mechrec.vision._train import train
+
+    rng = np.random.default_rng(rng)
+    model = train(images, settings=settings, rng=rng, progress=progress, info=info)
+    if second_stage:
+        from mechrec.vision._train_verifier import train_verifier
+
+        verifier = train_verifier(images, model, rng=rng, progress=progress)
+        model = dataclasses.replace(model, verifier=verifier, info={**model.info, "second_stage_shift": verifier.shift})
+    if links:
+        from mechrec.vision._train_links import train_links
+
+        try:
+            model = dataclasses.replace(model, links=train_links(images, model, rng=rng, progress=progress))
+        except ValueError as exc:  # too few images to see both kinds of pair: the paper's strengths serve
+            model = dataclasses.replace(model, info={**model.info, "links_skipped": str(exc)})
+    return model

@@ -1,0 +1,100 @@
+"""Training the connection classifier of :mod:`mechrec.vision._links` on annotated images.
+
+For every training image the trained detector (both stages) is run as recognition
+runs it (:func:`~mechrec.vision._links.select_detections`), each annotated joint is
+matched to its nearest detection within the success metric's tolerance, and every
+pair of matched joints becomes a sample: positive when the annotation puts the two
+joints on one rigid body, negative otherwise. Pairs with an unmatched (false)
+detection are not samples: whether a detection is a joint is the detector's
+question, and a connection strength that also answered it would count the same
+evidence twice in the objectives (a false joint's pairs would be weak because the
+joint is unlikely, not because no body joins them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mechrec.vision._links import N_LINK_FEATURES, LinkModel, pair_features, select_detections
+
+
+@dataclass(frozen=True)
+class LinkSettings:
+    """Boosted trees of the connection classifier (scikit-learn HGB)."""
+
+    max_iter: int = 200
+    max_leaf_nodes: int = 15
+    learning_rate: float = 0.1
+    l2_regularization: float = 1.0
+    detection_floor: float = -3.0
+    """Detections of a two-stage model scoring above this are candidates, as in
+    recognition (a first-stage-only model keeps the paper's 0)."""
+
+
+def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_detections: bool = False):
+    """Features (P, F) and labels (P,) of the matched joint pairs of one TrainingImage.
+
+    With ``return_detections`` also the pairs as detection indices (P, 2) and the
+    kept detections ``(xy, probability, radius)``, for evaluation.
+    """
+    from mechrec.vision._detect import detect
+    from mechrec.vision._evaluate import greedy_match, tolerance
+
+    det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0)
+    keep, prob = select_detections(det.strength)
+    xy, radius = det.xy[keep], det.radius[keep]
+    match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
+    true = np.nonzero(match >= 0)[0]
+    pairs = np.array([(i, j) for a, i in enumerate(true) for j in true[a + 1:]], int).reshape(-1, 2)
+    if len(pairs):
+        feats = pair_features(img.gray, xy, prob, radius)
+        row = np.full((len(xy), len(xy)), -1)
+        iu = np.triu_indices(len(xy), 1)
+        row[iu] = np.arange(len(iu[0]))
+        edges = {tuple(sorted(e)) for e in img.edges}
+        X = feats[row[pairs[:, 0], pairs[:, 1]]]
+        y = np.array([tuple(sorted((int(match[i]), int(match[j])))) in edges for i, j in pairs], bool)
+    else:
+        X, y = np.zeros((0, N_LINK_FEATURES)), np.zeros(0, bool)
+    return (X, y, pairs, (xy, prob, radius)) if return_detections else (X, y)
+
+
+def train_links(images, model, settings: LinkSettings | None = None, *, rng=None, progress: bool = False) -> LinkModel:
+    """Fit the connection classifier on annotated images, for the detector ``model``.
+
+    Parameters
+    ----------
+    images : list of TrainingImage
+        With ``edges`` (pairs of joints on one body).
+    model : DetectorModel
+        The trained detector whose detections recognition will connect.
+    settings : LinkSettings, optional
+    rng : int, Generator or None
+    progress : bool
+
+    Returns
+    -------
+    LinkModel
+    """
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from tqdm import tqdm
+
+    from mechrec.vision._verify import Trees
+
+    settings = LinkSettings() if settings is None else settings
+    seed = int(np.random.default_rng(rng).integers(2**31 - 1))
+    X, y = [], []
+    for img in tqdm(images, desc="connections: sampling", disable=not progress, unit="img"):
+        f, lab = image_pairs(img, model, settings)
+        X.append(f)
+        y.append(lab)
+    X, y = np.concatenate(X), np.concatenate(y)
+    if y.all() or not y.any():
+        raise ValueError("the training images give only one class of joint pairs (are their bodies annotated?)")
+    clf = HistGradientBoostingClassifier(max_iter=settings.max_iter, max_leaf_nodes=settings.max_leaf_nodes,
+                                         learning_rate=settings.learning_rate,
+                                         l2_regularization=settings.l2_regularization, early_stopping=False,
+                                         random_state=seed)
+    return LinkModel(Trees.from_sklearn(clf.fit(X, y)))

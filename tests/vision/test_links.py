@@ -1,0 +1,101 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mechrec.synth import STYLES, render_example
+from mechrec.vision import default_model, ink_gray, paper_normalize
+from mechrec.vision._links import FEATURE_NAMES, N_LINK_FEATURES, pair_features, select_detections
+from mechrec.vision._model import DetectorModel
+from mechrec.vision._train import TrainingImage
+from mechrec.vision._train_links import LinkSettings, image_pairs, train_links
+
+
+def _neighbour_pairs(mech):
+    """Pairs on two bodies that share a joint, but not on one body themselves."""
+    edges = set(mech.edges)
+    return sorted({tuple(sorted((i, k))) for a in mech.bodies for b in mech.bodies if set(a) & set(b)
+                   for i in a for k in b if i != k and tuple(sorted((i, k))) not in edges})
+
+
+def _rendered(topology, style, seed):
+    image, ann = render_example(topology, style=style, rng=seed, width=800, height=600)
+    gray = paper_normalize(ink_gray(np.asarray(image, np.float32) / 255.0))
+    m = ann.mechanism
+    img = TrainingImage(gray, m.positions, np.array([j.ground for j in m.joints]), float(ann.extra["pin_radius"]),
+                        style=style, edges=m.edges)
+    return img, m
+
+
+@pytest.mark.parametrize("style", STYLES)
+def test_shipped_connection_classifier_separates_same_body_from_neighbour_pairs(style):
+    # Same figures as the paper-strength test of test_connections.py, with a wider margin.
+    links = default_model().links
+    assert links is not None
+    img, m = _rendered("watt-binary-ground", style, seed=4)
+    s = links.strengths(img.gray, m.positions, np.ones(m.n_joints), img.radius)
+    true = np.array([s[i, j] for i, j in m.edges])
+    false = np.array([s[i, j] for i, j in _neighbour_pairs(m)])
+    assert np.median(true) > 0.8 > 0.2 > np.median(false)
+    assert np.mean(true[:, None] > false[None, :]) > 0.95
+    np.testing.assert_array_equal(s, s.T)
+    assert np.all(np.diag(s) == 0) and s.min() >= 0 and s.max() <= 1
+
+
+def test_pair_features_follow_triu_order_and_see_the_drawn_segment(drawer):
+    pts = np.array([[60.0, 60.0], [260.0, 60.0], [160.0, 200.0]])
+    gray = drawer(pts, [(0, 1)], np.zeros(3, bool), shape=(260, 320), radius=5.0).min(axis=2)
+    f = pair_features(gray, pts, np.ones(3), 5.0)
+    assert f.shape == (3, N_LINK_FEATURES) == (3, len(FEATURE_NAMES))
+    filled = FEATURE_NAMES.index("ink_filled")
+    # rows are (0, 1), (0, 2), (1, 2): only the first is drawn
+    assert f[0, filled] > 0.9 and f[1, filled] < 0.2 and f[2, filled] < 0.2
+    assert f[0, FEATURE_NAMES.index("tau")] < 0.1 < f[1, FEATURE_NAMES.index("tau")]
+    np.testing.assert_allclose(f[:, FEATURE_NAMES.index("distance")] * 5.0,
+                               [200.0, np.hypot(100, 140), np.hypot(100, 140)], rtol=0.05)
+    assert pair_features(gray, pts[:1], np.ones(1), 5.0).shape == (0, N_LINK_FEATURES)
+
+
+def test_select_detections_keeps_the_most_probable_above_the_floor():
+    keep, prob = select_detections(np.array([-2.5, 4.0, 3.5, 5.0, -10.0]), max_joints=3)
+    assert list(keep) == [3, 1, 2] and prob[0] > prob[1] > prob[2] >= 0.08
+    # the relative term: a detection far weaker than the figure's best is dropped
+    assert list(select_detections(np.array([12.0, 1.0]))[0]) == [0]
+    keep, prob = select_detections(np.array([-10.0, -9.0]))
+    assert len(keep) == 0 == len(prob)
+
+
+def test_image_pairs_label_pairs_of_matched_joints_by_body():
+    img, m = _rendered("four-bar", "schematic", seed=5)
+    X, y = image_pairs(img, default_model())
+    assert X.shape == (6, N_LINK_FEATURES)  # every joint detected: C(4, 2) pairs
+    assert y.sum() == len(m.edges) == 3  # the three moving links; the frame is no edge
+
+
+@pytest.mark.slow
+def test_trained_classifier_round_trips_through_the_model_file_and_is_deterministic(tmp_path):
+    images = [_rendered(t, s, seed)[0] for t, s, seed in [
+        ("four-bar", "schematic", 1), ("watt-binary-ground", "colour", 2), ("four-bar", "outline", 3),
+        ("watt-ternary-ground", "plate", 4)]]
+    model = default_model()
+    settings = LinkSettings(max_iter=30)
+    a = train_links(images, model, settings, rng=3)
+    b = train_links(images, model, settings, rng=3)
+    np.testing.assert_array_equal(a.trees.value, b.trees.value)
+    path = tmp_path / "m.npz"
+    dataclasses.replace(model, links=a).save(path)
+    loaded = DetectorModel.load(path).links
+    test, m = _rendered("watt-binary-ground", "schematic", seed=4)
+    s = a.strengths(test.gray, m.positions, np.ones(m.n_joints), test.radius)
+    np.testing.assert_allclose(loaded.strengths(test.gray, m.positions, np.ones(m.n_joints), test.radius), s,
+                               rtol=1e-6)
+    true = [s[i, j] for i, j in m.edges]
+    false = [s[i, j] for i, j in _neighbour_pairs(m)]
+    assert np.median(true) > 0.5 > max(false)
+
+
+def test_one_kind_of_pair_cannot_train(drawn_set):
+    imgs, model = drawn_set
+    only_edges = [dataclasses.replace(im, edges=((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))) for im in imgs[:2]]
+    with pytest.raises(ValueError, match="one class"):
+        train_links(only_edges, model, LinkSettings(max_iter=5), rng=0)
