@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from mechrec.evolve import Problem, constraints, survival_order
-from mechrec.evolve._nsga2 import ConstraintMemo, distinct_rows, packed_genomes
+from mechrec.evolve._nsga2 import distinct_rows, packed_genomes
 from mechrec.evolve._sorting import PEEL_FRONTS, select_best, truncated_ranks
-from mechrec.model import genome_length
 
 
 def _objectives_with_duplicates(rng, p, distinct):
@@ -46,8 +45,8 @@ def test_distinct_rows_are_exact_even_on_a_hash_collision():
     canon = rng.random((500, 130)) < 0.5
     canon[250:] = canon[:250]
     words = packed_genomes(canon)
-    first, inverse, keys = distinct_rows(words)
-    assert len(first) == 250 and keys is not None
+    first, inverse = distinct_rows(words)
+    assert sorted(first.tolist()) == list(range(250))  # first occurrences (the carried constraints rely on it)
     assert np.array_equal(words[first][inverse], words)
     # two different rows whose hashes collide: words (a, 0) and (0, b) with a * m0 == b * m1 mod 2**64
     from mechrec.evolve._nsga2 import _MIX
@@ -55,24 +54,26 @@ def test_distinct_rows_are_exact_even_on_a_hash_collision():
     a = np.uint64(3)
     b = np.uint64((int(a) * int(_MIX[0]) * pow(int(_MIX[1]), -1, 2**64)) % 2**64)
     clash = np.array([[a, 0], [0, b], [a, 0]], dtype=np.uint64)
-    first, inverse, keys = distinct_rows(clash)
-    assert keys is None and len(first) == 2 and inverse.tolist() == [inverse[0], inverse[1], inverse[0]]
+    hashed = (clash * _MIX[:2]).sum(axis=1, dtype=np.uint64)
+    assert hashed[0] == hashed[1]
+    first, inverse = distinct_rows(clash)
+    assert sorted(first.tolist()) == [0, 1] and inverse.tolist() == [inverse[0], inverse[1], inverse[0]]
     assert inverse[0] != inverse[1]
 
 
-def test_constraint_memo_matches_direct_constraints():
+def test_carried_constraints_are_those_of_the_survivors():
+    """Survivors carry their constraints; offspring copies of them are not recomputed, yet all are exact."""
+    from mechrec.evolve import NSGA2Settings, nsga2
+
     rng = np.random.default_rng(3)
     n = 7
     rows, cols = np.triu_indices(n, 1)
     pos = rng.uniform(0, 400, size=(n, 2))
     close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
-    problem = Problem(rng.random(n), rng.random(len(rows)), close)
-    memo = ConstraintMemo(problem)
-    for _ in range(3):
-        pop = rng.random((300, genome_length(n))) < 0.5
-        pop[150:] = pop[:150]
-        assert np.array_equal(memo(pop), constraints(pop, problem))
-    assert 0 < len(memo.keys) <= 450
+    problem = Problem(rng.random(n), rng.random(len(rows)), close, ground=np.arange(n) == 2)
+    for generations in (0, 1, 6):
+        result = nsga2(problem, settings=NSGA2Settings(population_factor=30, generations=generations), rng=1)
+        assert np.array_equal(result.satisfied, constraints(result.population, problem))
 
 
 @pytest.mark.parametrize("n", [5, 12, 16])

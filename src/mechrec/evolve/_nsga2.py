@@ -15,9 +15,10 @@ their masked bits, so each distinct hypothesis of the merged population is
 evaluated and ranked once (copies share its objectives and front; crowding is over
 everyone, copies included, as in the plain algorithm); only the fronts that the μ
 survivors reach are ranked and crowded (:func:`mechrec.evolve._sorting.select_best`);
-constraints come from a memo of every genome seen in the run (the survivors always
-hit it). Selection, crossover, mutation and noise use the random stream as
-documented in each operator, so the same seed gives the same run.
+the survivors carry their constraints into the next generation, so only offspring
+that are not copies of a survivor have theirs computed. Selection, crossover,
+mutation and noise use the random stream as documented in each operator, so the
+same seed gives the same run.
 """
 
 from __future__ import annotations
@@ -57,71 +58,26 @@ def packed_genomes(canon: np.ndarray) -> np.ndarray:
     return words.view(np.uint64)
 
 
-def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Distinct rows of ``(P, W)`` words: ``first`` index of each, ``inverse`` and a key per distinct row.
+def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of ``(P, W)`` words: the ``first`` index of each and the ``inverse``.
 
     One word is its own key; longer rows are hashed to one word and the grouping is
     checked against the words themselves, so it is exact: on a hash collision the
-    rows are grouped by their bytes instead and the keys are None.
+    rows are grouped by their bytes instead.
     """
     if words.shape[1] == 1:
-        keys, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
-        return first, inverse.ravel(), keys
+        _, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
+        return first, inverse.ravel()
     mix = np.resize(_MIX, words.shape[1])
     hashed = (words * mix).sum(axis=1, dtype=np.uint64)
     hashed ^= hashed >> np.uint64(29)
-    keys, first, inverse = np.unique(hashed, return_index=True, return_inverse=True)
+    _, first, inverse = np.unique(hashed, return_index=True, return_inverse=True)
     inverse = inverse.ravel()
     if np.array_equal(words[first][inverse], words):
-        return first, inverse, keys
+        return first, inverse
     rows = np.ascontiguousarray(words).view(np.dtype((np.void, 8 * words.shape[1]))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    return first, inverse.ravel(), None
-
-
-class ConstraintMemo:
-    """The constraints of every genome seen in a run, looked up by its masked bits.
-
-    Constraints depend only on the masked genome (not on the noisy strengths), and
-    many offspring repeat a genome seen before (always so for the survivors); those
-    are looked up (exactly: by a key of the packed bits in a sorted array, checked
-    against the stored bits) instead of recomputed.
-    """
-
-    def __init__(self, problem: Problem):
-        self.problem = problem
-        self.keys = np.zeros(0, dtype=np.uint64)
-        self.words = None
-        self.values = np.zeros((0, 4), dtype=bool)
-
-    def lookup(self, canon: np.ndarray, words: np.ndarray, keys: np.ndarray | None) -> np.ndarray:
-        """Constraints ``(U, 4)`` of distinct canonical genomes with their words and keys (:func:`distinct_rows`)."""
-        if keys is None:  # a hash collision: compute, do not store
-            return _constraints(canon[:, : self.problem.n], canon[:, self.problem.n :], self.problem)
-        if self.words is None:
-            self.words = words[:0]
-        pos = np.searchsorted(self.keys, keys)
-        found = pos < len(self.keys)
-        found[found] = self.keys[pos[found]] == keys[found]
-        stored = found.copy()
-        found[found] = (self.words[pos[found]] == words[found]).all(axis=1)
-        values = np.empty((len(keys), 4), dtype=bool)
-        values[found] = self.values[pos[found]]
-        new = ~found
-        if new.any():
-            values[new] = _constraints(canon[new, : self.problem.n], canon[new, self.problem.n :], self.problem)
-            add = ~stored  # keys already stored for other bits (a collision) are not stored twice
-            self.keys = np.insert(self.keys, pos[add], keys[add])
-            self.words = np.insert(self.words, pos[add], words[add], axis=0)
-            self.values = np.insert(self.values, pos[add], values[add], axis=0)
-        return values
-
-    def __call__(self, pop: np.ndarray) -> np.ndarray:
-        """Constraints ``(P, 4)`` of any population (raw genomes)."""
-        canon = np.concatenate(masked_edges(pop, self.problem.n), axis=1)
-        words = packed_genomes(canon)
-        first, inverse, keys = distinct_rows(words)
-        return self.lookup(canon[first], words[first], keys)[inverse]
+    return first, inverse.ravel()
 
 
 def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
@@ -139,7 +95,7 @@ def _minimised(canon, n, satisfied, sj, sc) -> np.ndarray:
 
 
 class _Evaluated:
-    """A population with its canonical genomes, packed words and constraints."""
+    """A population with its canonical genomes, packed words and the constraints of its first ``known`` rows."""
 
     def __init__(self, pop, canon, words, sat):
         self.pop, self.canon, self.words, self.sat = pop, canon, words, sat
@@ -147,24 +103,31 @@ class _Evaluated:
     @classmethod
     def of(cls, pop, n):
         canon = np.concatenate(masked_edges(pop, n), axis=1)
-        return cls(pop, canon, packed_genomes(canon), None)
+        return cls(pop, canon, packed_genomes(canon), np.zeros((0, 4), dtype=bool))
 
     def __add__(self, other):
+        """Rows of ``self`` then ``other``; the constraints known are those of ``self``."""
         return _Evaluated(*(np.concatenate([a, b]) for a, b in zip(
-            (self.pop, self.canon, self.words), (other.pop, other.canon, other.words), strict=True)), None)
+            (self.pop, self.canon, self.words), (other.pop, other.canon, other.words), strict=True)), self.sat)
 
     def take(self, index, sat):
         return _Evaluated(self.pop[index], self.canon[index], self.words[index], sat)
 
 
-def _survivors(group: _Evaluated, mu: int, memo: ConstraintMemo, problem: Problem, sigma: float, rng):
+def _survivors(group: _Evaluated, mu: int, problem: Problem, sigma: float, rng):
     """The best ``mu`` of ``group`` under freshly noised strengths, best first, with their fronts.
 
     Distinct genomes are evaluated and ranked once; crowding is over everyone.
+    Constraints are computed only for genomes that are not among the rows whose
+    constraints ``group`` carries (the previous survivors, which come first).
     """
-    first, inverse, keys = distinct_rows(group.words)
+    first, inverse = distinct_rows(group.words)
     canon = group.canon[first]
-    sat = memo.lookup(canon, group.words[first], keys)
+    sat = np.empty((len(first), 4), dtype=bool)
+    carried = first < len(group.sat)
+    sat[carried] = group.sat[first[carried]]
+    new = ~carried
+    sat[new] = _constraints(canon[new, : problem.n], canon[new, problem.n :], problem)
     f = _minimised(canon, problem.n, sat, *_noisy(problem, sigma, rng))
     keep, ranks = select_best(f, mu, inverse=inverse)
     return group.take(keep, sat[inverse[keep]]), ranks
@@ -256,18 +219,17 @@ def nsga2(problem: Problem, *, settings: NSGA2Settings = TABLE1, rng=None, initi
     n, length = problem.n, problem.length
     mu = settings.population_size(n)
     k = settings.tournament_size(mu)
-    memo = ConstraintMemo(problem)
     pop = rng.random((mu, length)) < settings.init_probability
     if initial is not None:
         initial = np.atleast_2d(np.asarray(initial, dtype=bool))[:mu]
         if initial.shape[1] != length:
             raise ValueError(f"initial genomes have length {initial.shape[1]}, the problem needs {length}")
         pop[: len(initial)] = initial
-    current, ranks = _survivors(_Evaluated.of(pop, n), mu, memo, problem, settings.noise_sigma, rng)
+    current, ranks = _survivors(_Evaluated.of(pop, n), mu, problem, settings.noise_sigma, rng)
     for _ in range(settings.generations):
         parents = current.pop[tournament(mu, mu, k, rng)]
         children = uniform_crossover(parents, settings.crossover_probability, rng)
         children = uniform_mutation(children, settings.mutation_probability, settings.mutation, rng)
         merged = current + _Evaluated.of(children, n)
-        current, ranks = _survivors(merged, mu, memo, problem, settings.noise_sigma, rng)
+        current, ranks = _survivors(merged, mu, problem, settings.noise_sigma, rng)
     return RunResult(current.pop, current.sat, ranks)

@@ -97,9 +97,9 @@ class PopulationBodies:
 
 @lru_cache(maxsize=64)
 def _pair_index(n: int) -> np.ndarray:
-    """``(N, N)`` index of the edge bit of each pair, ``E`` (a zero column) on the diagonal."""
+    """``(N, 8 * ceil(N / 8))`` index of the edge bit per pair; ``E`` (a zero column) on the diagonal, in padding."""
     rows, cols = edge_pairs(n)
-    index = np.full((n, n), len(rows), dtype=np.intp)
+    index = np.full((n, 8 * -(-n // 8)), len(rows), dtype=np.intp)
     index[rows, cols] = index[cols, rows] = np.arange(len(rows))
     index.setflags(write=False)
     return index
@@ -110,26 +110,33 @@ def neighbour_masks(edges: np.ndarray, n: int) -> np.ndarray:
     p = len(edges)
     padded = np.zeros((p, edges.shape[1] + 1), dtype=bool)
     padded[:, :-1] = edges
-    adj = np.take(padded, _pair_index(n), axis=1)  # (P, N, N)
-    packed = np.packbits(adj, axis=2, bitorder="little")
-    words = np.zeros((p, n, 8), dtype=np.uint8)
-    words[:, :, : packed.shape[2]] = packed
-    return words.view("<u8")[..., 0].astype(np.int64)
+    index = _pair_index(n)
+    # rows padded to whole bytes, so one packbits over each individual's flat adjacency
+    packed = np.packbits(np.take(padded, index.ravel(), axis=1), axis=1, bitorder="little")
+    nbytes = index.shape[1] // 8
+    packed = packed.reshape(p, n, nbytes)
+    if nbytes in (1, 2, 4, 8):
+        return packed.view(f"<u{nbytes}")[..., 0].astype(np.int64)
+    out = packed[..., 0].astype(np.int64)
+    for k in range(1, nbytes):
+        out |= packed[..., k].astype(np.int64) << (8 * k)
+    return out
 
 
-def _set_bits(owner: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every (owner, bit index) pair of the set bits of ``mask``."""
-    owners, bits = [], []
-    while len(mask):
-        low = mask & -mask
-        owners.append(owner)
-        bits.append(np.bitwise_count(low - 1).astype(np.int64))
-        mask = mask ^ low
-        more = np.flatnonzero(mask)
-        owner, mask = owner[more], mask[more]
-    if not owners:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    return np.concatenate(owners), np.concatenate(bits)
+def _set_bits(mask: np.ndarray):
+    """Passes over the set bits of ``mask`` ``(M,)`` int64, lowest first.
+
+    Yields ``(index, bit, position)``: the entries that still have a set bit, that
+    bit as a mask and its position (at most as many passes as the most bits set).
+    """
+    index = np.flatnonzero(mask)
+    rest = mask[index]
+    while len(index):
+        low = rest & -rest
+        yield index, low, np.bitwise_count(low - 1).astype(np.int64)
+        rest ^= low
+        more = np.flatnonzero(rest)
+        rest, index = rest[more], index[more]
 
 
 def population_bodies(adj: np.ndarray) -> PopulationBodies:
@@ -145,59 +152,63 @@ def population_bodies(adj: np.ndarray) -> PopulationBodies:
 def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
     """Maximal cliques of size >= 2 of each graph given by its edge bits ``(P, E)`` (genome order).
 
-    Cliques grow one joint at a time from the edges, each extended only by joints
-    above its largest member, so each clique is generated once; a clique is
-    maximal when no joint is adjacent to all its members. A clique is not grown
-    when a common neighbour below its largest member is adjacent to every joint it
-    could grow by (nothing it grows into can be maximal). Every level is expanded by
-    peeling the lowest candidate bit off all cliques at once (at most N passes over
-    the shrinking set of cliques that still have candidates).
+    Bron-Kerbosch with Tomita's pivot, breadth first over the whole population at
+    once: a search node is a clique R with its candidates P (joints adjacent to all
+    of R that may still join) and its excluded joints X (adjacent to all of R, but
+    every maximal clique with them is found elsewhere). A node branches only on the
+    candidates that are not neighbours of its pivot, the joint of P and X with the
+    most neighbours in P; R is maximal when P and X are both empty. The root of each
+    graph holds its joints that have an edge (so no single joint is a clique) and
+    pivots on the one of highest degree. Every level is expanded by peeling the
+    lowest bit off all nodes at once (:func:`_set_bits`).
     """
     edges = np.asarray(edges, dtype=bool)
     p = len(edges)
     if n > 62:
         raise ValueError("population_bodies supports at most 62 joints")
+    if not edges.any():
+        zero = np.zeros(0, np.int64)
+        return PopulationBodies(zero, zero, np.zeros(p, np.int64), np.zeros((p, n), np.int64))
+    nbr2 = neighbour_masks(edges, n)  # nbr2[i, v]: neighbours of joint v in individual i
+    nbr = nbr2.ravel()
+    degree = np.bitwise_count(nbr2)
+    owner = np.flatnonzero(degree.any(axis=1))
     weights = np.left_shift(np.int64(1), np.arange(n, dtype=np.int64))
-    nbr = neighbour_masks(edges, n).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
-    rows, cols = edge_pairs(n)
-    ind, e = np.nonzero(edges)
-    owner = ind.astype(np.int64)
-    base = owner * n
-    a, b = rows[e], cols[e]
-    mask = weights[a] | weights[b]
-    cand = nbr[base + a] & nbr[base + b]
-    top = b.astype(np.int64)
-    out_owner, out_mask = [], []
-    while len(owner):
-        maximal = cand == 0
-        out_owner.append(owner[maximal])
-        out_mask.append(mask[maximal])
-        grow = cand & -(weights[top] << 1)  # common neighbours above the largest member
-        # Prune a clique when a common neighbour below its largest member is adjacent to
-        # every joint it could still grow by: no clique it grows into can be maximal.
-        below = cand ^ grow
-        u = np.bitwise_count((below & -below) - 1).astype(np.int64)
-        covered = (below != 0) & ((grow & ~nbr[owner * n + np.minimum(u, n - 1)]) == 0)
-        keep = np.flatnonzero((grow != 0) & ~covered)
-        if not len(keep):
-            break
-        owner, mask, cand, grow = owner[keep], mask[keep], cand[keep], grow[keep]
+    base = owner * n  # node -> its individual's row of nbr
+    cand = ((degree[owner] > 0) * weights).sum(axis=1)
+    pivot = degree[owner].argmax(axis=1)
+    clique = np.zeros(len(base), np.int64)
+    excluded = np.zeros(len(base), np.int64)
+    found_base, found_mask = [base[:0]], [clique[:0]]
+    while True:
+        branch = cand & ~nbr[base + pivot]
         parts = []
-        idx = np.arange(len(grow))
-        while len(idx):
-            low = grow & -grow
-            v = np.bitwise_count(low - 1).astype(np.int64)
-            o = owner[idx]
-            parts.append((o, mask[idx] | low, cand[idx] & nbr[o * n + v], v))
-            grow ^= low
-            more = np.flatnonzero(grow)
-            grow, idx = grow[more], idx[more]
-        owner, mask, cand, top = (np.concatenate(x) for x in zip(*parts, strict=True))
-    owner = np.concatenate(out_owner) if out_owner else np.zeros(0, np.int64)
-    mask = np.concatenate(out_mask) if out_mask else np.zeros(0, np.int64)
+        for idx, low, v in _set_bits(branch):
+            earlier = branch[idx] & (low - 1)  # branches taken before v move from P to X
+            b = base[idx]
+            nv = nbr[b + v]
+            parts.append((b, clique[idx] | low, cand[idx] & ~earlier & nv, (excluded[idx] | earlier) & nv))
+        if not parts:
+            break
+        base, clique, cand, excluded = (np.concatenate(x) for x in zip(*parts, strict=True))
+        maximal = (cand | excluded) == 0
+        found_base.append(base[maximal])
+        found_mask.append(clique[maximal])
+        live = np.flatnonzero(cand)
+        base, clique, cand, excluded = base[live], clique[live], cand[live], excluded[live]
+        best = np.full(len(base), -1, np.int64)
+        pivot = np.zeros(len(base), np.int64)
+        for idx, _, u in _set_bits(cand | excluded):
+            score = np.bitwise_count(cand[idx] & nbr[base[idx] + u])
+            better = score > best[idx]
+            best[idx[better]] = score[better]
+            pivot[idx[better]] = u[better]
+    owner = np.concatenate(found_base) // n
+    mask = np.concatenate(found_mask)
     n_bodies = np.bincount(owner, minlength=p)
-    member_owner, member = _set_bits(owner, mask)
-    counts = np.bincount(member_owner * n + member, minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
+    members = [(owner[idx] * n + v) for idx, _, v in _set_bits(mask)]
+    flat = np.concatenate(members) if members else np.zeros(0, np.int64)
+    counts = np.bincount(flat, minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
     return PopulationBodies(owner, mask, n_bodies, counts)
 
 
