@@ -31,14 +31,16 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     point beyond it gets that front + 1 (a lower bound of its true front).
     Cheaper than :func:`pareto_ranks` when few fronts fill ``n_best``: each front is
     peeled off with :func:`moocore.is_nondominated` (keeping duplicates), at most
-    :data:`PEEL_FRONTS` times, and the rest is ranked in one call.
+    :data:`PEEL_FRONTS` times, and the rest is ranked in one call. The points are
+    handed to moocore sorted by the first objective, which makes its scan about
+    twice as fast (a front does not depend on the order of the points).
     """
     import moocore
 
     p = len(f)
     ranks = np.zeros(p, dtype=np.int64)
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
-    rest = np.arange(p)
+    rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
     filled = 0
     for front in range(PEEL_FRONTS):
         if filled >= n_best or not len(rest):
@@ -53,6 +55,13 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     return ranks
 
 
+def _front_order(key: np.ndarray, ranks: np.ndarray) -> np.ndarray:
+    """``np.lexsort((key, ranks))``: stable by ``key``, then stable by front (a radix sort of small ints)."""
+    by_key = np.argsort(key, kind="stable")
+    small = ranks.astype(np.int16) if len(ranks) and ranks.max() < 2**15 else ranks
+    return by_key[np.argsort(small[by_key], kind="stable")]
+
+
 def crowding_distance(f: np.ndarray, ranks: np.ndarray) -> np.ndarray:
     """Crowding distance of every point within its front, ``(P,)`` float.
 
@@ -63,19 +72,18 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray) -> np.ndarray:
     out = np.zeros(p)
     if p == 0:
         return out
+    # Sorted by (front, objective), the fronts occupy the same positions for every objective.
+    sorted_ranks = np.sort(ranks)
+    start = np.r_[True, sorted_ranks[1:] != sorted_ranks[:-1]]
+    end = np.r_[start[1:], True]
+    front = np.cumsum(start) - 1
     for k in range(m):
-        order = np.lexsort((f[:, k], ranks))
+        order = _front_order(f[:, k], ranks)
         fk = f[order, k]
-        rk = ranks[order]
-        start = np.r_[True, rk[1:] != rk[:-1]]
-        end = np.r_[rk[1:] != rk[:-1], True]
-        front = np.cumsum(start) - 1
-        lo = fk[start][front]
-        hi = fk[end][front]
-        span = hi - lo
-        prev = np.r_[fk[0], fk[:-1]]
-        nxt = np.r_[fk[1:], fk[-1]]
-        d = np.divide(nxt - prev, span, out=np.zeros(p), where=span > 0)
+        span = (fk[end] - fk[start])[front]
+        d = np.zeros(p)
+        # interior points: (next - previous) / span; the first and last are boundaries anyway
+        np.divide(fk[2:] - fk[:-2], span[1:-1], out=d[1:-1], where=span[1:-1] > 0)
         d[(start | end) & (span > 0)] = np.inf
         out[order] += d
     # Fronts of one point, or constant in every objective: treat as boundary.
@@ -125,5 +133,5 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
     cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
     needed = np.flatnonzero(ranks <= cut)
     crowd = crowding_distance(f[needed], ranks[needed])
-    order = needed[np.lexsort((-crowd, ranks[needed]))][:n_best]
+    order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
