@@ -92,3 +92,52 @@ def test_bodies_of_dense_and_sparse_graphs_match_networkx(n):
         counts = np.bincount(np.concatenate(cliques), minlength=n) if cliques else np.zeros(n)
         assert bodies.n_bodies[p] == len(cliques)
         assert bodies.counts[p].tolist() == counts.tolist()
+
+
+def _plain_nsga2(problem, settings, seed):
+    """The textbook loop on the same random stream: every genome evaluated, everyone sorted, no shortcuts."""
+    from mechrec.evolve import (
+        constraints,
+        minimisation_form,
+        strength_objectives,
+        tournament,
+        uniform_crossover,
+        uniform_mutation,
+    )
+
+    rng = np.random.default_rng(seed)
+    mu = settings.population_size(problem.n)
+    pop = rng.random((mu, problem.length)) < settings.init_probability
+
+    def survive(merged):
+        sj = problem.joint_strength + rng.normal(0.0, settings.noise_sigma, problem.joint_strength.shape)
+        sc = problem.connection_strength + rng.normal(0.0, settings.noise_sigma, problem.connection_strength.shape)
+        sat = constraints(merged, problem)
+        f = np.c_[strength_objectives(merged, sj, sc), sat.mean(axis=1)]
+        order, ranks, _ = survival_order(minimisation_form(f))
+        return merged[order[:mu]], sat[order[:mu]], ranks[order[:mu]]
+
+    current, sat, ranks = survive(pop)
+    for _ in range(settings.generations):
+        parents = current[tournament(mu, mu, settings.tournament_size(mu), rng)]
+        children = uniform_crossover(parents, settings.crossover_probability, rng)
+        children = uniform_mutation(children, settings.mutation_probability, settings.mutation, rng)
+        current, sat, ranks = survive(np.concatenate([current, children]))
+    return current, sat, ranks
+
+
+@pytest.mark.parametrize(("n", "seed"), [(5, 0), (6, 1), (8, 2), (11, 3)])
+def test_nsga2_equals_the_plain_loop_bit_for_bit(n, seed):
+    """Distinct genomes, carried constraints, lazy fronts and the clique search change nothing."""
+    from mechrec.evolve import NSGA2Settings, nsga2
+
+    rng = np.random.default_rng(seed)
+    sc = rng.random((n, n))
+    problem = Problem.from_detections(rng.random(n), (sc + sc.T) / 2, rng.uniform(0, 300, (n, 2)), d_min=40,
+                                      ground=(np.arange(n) % 3 == 0) if seed % 2 else None)
+    settings = NSGA2Settings(population_factor=40, generations=8)
+    result = nsga2(problem, settings=settings, rng=seed)
+    pop, sat, ranks = _plain_nsga2(problem, settings, seed)
+    assert np.array_equal(result.population, pop)
+    assert np.array_equal(result.satisfied, sat)
+    assert np.array_equal(result.ranks, ranks)
