@@ -14,13 +14,12 @@ each of the 12 (mechanism, Pr) cells is 1/12 of the full study, so the mean over
 cells of their mean run time, times 116,640 / workers, is the full study's
 duration on an otherwise idle machine, whatever the sample happened to draw.
 
-Dask's nanny starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536``
-(``distributed.nanny.pre-spawn-environ``), which also turns off glibc's adaptive
-mmap threshold: every NumPy temporary above 128 kB is then mapped and unmapped
-afresh, and a six- or eight-bar run spends almost as long in page faults as in
-NumPy. ``--glibc-malloc`` unsets it for the benchmark's cluster (glibc defaults).
+The workers are started as ``mechrec experiment parameterized`` starts them
+(:func:`mechrec.experiments.dask_client`): without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``,
+which turns off glibc's adaptive mmap threshold (a six- or eight-bar run then spends
+almost as long in page faults as in NumPy).
 
-Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0] [--glibc-malloc]``
+Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0]``
 """
 
 from __future__ import annotations
@@ -30,9 +29,6 @@ import contextlib
 import os
 import tempfile
 import time
-
-import dask
-import distributed  # noqa: F401  (loads its config defaults before dask.config.set overrides one)
 
 from mechrec.experiments import ResultStore, dask_client, n_runs, run_batch, run_tasks, study_specs
 
@@ -55,14 +51,10 @@ def main():
     ap.add_argument("--sample", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--batch-size", type=int, default=5)
-    ap.add_argument("--glibc-malloc", action="store_true",
-                    help="start the workers without Dask's MALLOC_TRIM_THRESHOLD_ (glibc's defaults)")
     args = ap.parse_args()
-    environ = ({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None} if args.glibc_malloc else {})
     specs = study_specs(args.seed, args.sample)
-    malloc = "glibc defaults" if args.glibc_malloc else "Dask's MALLOC_TRIM_THRESHOLD_=65536"
     print(f"## Study throughput ({len(specs)} sampled runs, seed {args.seed}, batch {args.batch_size}, "
-          f"workers with {malloc})\n")
+          f"workers as the study command starts them)\n")
     print(f"load average before: {os.getloadavg()[0]:.2f}\n")
     print("| workers | wall (s) | runs/s | full study (116,640 runs) | worker CPU s per run | "
           "full study on idle cores | load average after |")
@@ -71,7 +63,6 @@ def main():
     for workers in (1, 2):
         with contextlib.ExitStack() as stack:
             tmp = stack.enter_context(tempfile.TemporaryDirectory())
-            stack.enter_context(dask.config.set(environ))
             client = stack.enter_context(dask_client(workers=workers))
             client.run(warm, None)
             cpu = client.run(cpu_seconds)
