@@ -152,15 +152,17 @@ def population_bodies(adj: np.ndarray) -> PopulationBodies:
 def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
     """Maximal cliques of size >= 2 of each graph given by its edge bits ``(P, E)`` (genome order).
 
-    Bron-Kerbosch with Tomita's pivot, breadth first over the whole population at
-    once: a search node is a clique R with its candidates P (joints adjacent to all
-    of R that may still join) and its excluded joints X (adjacent to all of R, but
-    every maximal clique with them is found elsewhere). A node branches only on the
-    candidates that are not neighbours of its pivot, the joint of P and X with the
-    most neighbours in P; R is maximal when P and X are both empty. The root of each
-    graph holds its joints that have an edge (so no single joint is a clique) and
-    pivots on the one of highest degree. Every level is expanded by peeling the
-    lowest bit off all nodes at once (:func:`_set_bits`).
+    Bron-Kerbosch with a pivot, breadth first over the whole population at once: a
+    search node is a clique R with its candidates P (joints adjacent to all of R
+    that may still join) and its excluded joints X (adjacent to all of R, but every
+    maximal clique with them is found elsewhere). A node branches only on the
+    candidates that are not neighbours of its pivot; R is maximal when P and X are
+    both empty. The root of each graph holds its joints that have an edge (so no
+    single joint is a clique) and pivots on the one of highest degree (Tomita's
+    choice there); deeper nodes pivot on their lowest joint of P or X, which costs
+    nothing to find and was faster overall than scoring every joint of P and X on
+    the study's graphs. Every level is expanded by peeling the lowest bit off all
+    nodes at once (:func:`_set_bits`).
     """
     edges = np.asarray(edges, dtype=bool)
     p = len(edges)
@@ -196,13 +198,8 @@ def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
         found_mask.append(clique[maximal])
         live = np.flatnonzero(cand)
         base, clique, cand, excluded = base[live], clique[live], cand[live], excluded[live]
-        best = np.full(len(base), -1, np.int64)
-        pivot = np.zeros(len(base), np.int64)
-        for idx, _, u in _set_bits(cand | excluded):
-            score = np.bitwise_count(cand[idx] & nbr[base[idx] + u])
-            better = score > best[idx]
-            best[idx[better]] = score[better]
-            pivot[idx[better]] = u[better]
+        either = cand | excluded
+        pivot = np.bitwise_count((either & -either) - 1).astype(np.int64)
     owner = np.concatenate(found_base) // n
     mask = np.concatenate(found_mask)
     n_bodies = np.bincount(owner, minlength=p)
