@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mechrec.evolve import Problem, constraints, survival_order
-from mechrec.evolve._nsga2 import distinct_rows, packed_genomes
+from mechrec.evolve._nsga2 import ConstraintMemo, distinct_rows, packed_genomes
 from mechrec.evolve._sorting import PEEL_FRONTS, select_best, truncated_ranks
 
 
@@ -45,8 +45,9 @@ def test_distinct_rows_are_exact_even_on_a_hash_collision():
     canon = rng.random((500, 130)) < 0.5
     canon[250:] = canon[:250]
     words = packed_genomes(canon)
-    first, inverse = distinct_rows(words)
-    assert sorted(first.tolist()) == list(range(250))  # first occurrences (the carried constraints rely on it)
+    first, inverse, keys = distinct_rows(words)
+    # first occurrences: the carried constraints rely on it
+    assert keys is not None and sorted(first.tolist()) == list(range(250))
     assert np.array_equal(words[first][inverse], words)
     # two different rows whose hashes collide: words (a, 0) and (0, b) with a * m0 == b * m1 mod 2**64
     from mechrec.evolve._nsga2 import _MIX
@@ -56,9 +57,32 @@ def test_distinct_rows_are_exact_even_on_a_hash_collision():
     clash = np.array([[a, 0], [0, b], [a, 0]], dtype=np.uint64)
     hashed = (clash * _MIX[:2]).sum(axis=1, dtype=np.uint64)
     assert hashed[0] == hashed[1]
-    first, inverse = distinct_rows(clash)
-    assert sorted(first.tolist()) == [0, 1] and inverse.tolist() == [inverse[0], inverse[1], inverse[0]]
+    first, inverse, keys = distinct_rows(clash)
+    assert keys is None and sorted(first.tolist()) == [0, 1]
+    assert inverse.tolist() == [inverse[0], inverse[1], inverse[0]]
     assert inverse[0] != inverse[1]
+
+
+def test_constraint_memo_matches_direct_constraints():
+    from mechrec.evolve import masked_edges
+
+    rng = np.random.default_rng(3)
+    n = 7
+    rows, cols = np.triu_indices(n, 1)
+    pos = rng.uniform(0, 400, size=(n, 2))
+    close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
+    problem = Problem(rng.random(n), rng.random(len(rows)), close)
+    memo = ConstraintMemo(problem)
+    pops = []
+    for _ in range(3):
+        pop = rng.random((300, n + len(rows))) < 0.5
+        pop[150:] = pop[:150]
+        if pops:
+            pop[:20] = pops[-1][:20]  # genomes of the previous call are looked up, not stored again
+        pops.append(pop)
+        assert np.array_equal(memo(pop), constraints(pop, problem))
+    canon = np.concatenate(masked_edges(np.concatenate(pops), n), axis=1)
+    assert len(memo.chunks) == 3 and len(memo) == len(np.unique(canon, axis=0))
 
 
 def test_carried_constraints_are_those_of_the_survivors():

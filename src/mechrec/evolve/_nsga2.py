@@ -15,10 +15,10 @@ their masked bits, so each distinct hypothesis of the merged population is
 evaluated and ranked once (copies share its objectives and front; crowding is over
 everyone, copies included, as in the plain algorithm); only the fronts that the μ
 survivors reach are ranked and crowded (:func:`mechrec.evolve._sorting.select_best`);
-the survivors carry their constraints into the next generation, so only offspring
-that are not copies of a survivor have theirs computed. Selection, crossover,
-mutation and noise use the random stream as documented in each operator, so the
-same seed gives the same run.
+the survivors carry their constraints into the next generation and the other
+genomes get theirs from a memo of every genome computed in the run. Selection,
+crossover, mutation and noise use the random stream as documented in each
+operator, so the same seed gives the same run.
 """
 
 from __future__ import annotations
@@ -58,26 +58,73 @@ def packed_genomes(canon: np.ndarray) -> np.ndarray:
     return words.view(np.uint64)
 
 
-def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct rows of ``(P, W)`` words: the ``first`` index of each and the ``inverse``.
+def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Distinct rows of ``(P, W)`` words: ``first`` index of each, ``inverse`` and a key per distinct row.
 
-    One word is its own key; longer rows are hashed to one word and the grouping is
-    checked against the words themselves, so it is exact: on a hash collision the
-    rows are grouped by their bytes instead.
+    ``first`` holds first occurrences. One word is its own key; longer rows are
+    hashed to one word and the grouping is checked against the words themselves,
+    so it is exact: on a hash collision the rows are grouped by their bytes instead
+    and the keys are None.
     """
     if words.shape[1] == 1:
-        _, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
-        return first, inverse.ravel()
+        keys, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
+        return first, inverse.ravel(), keys
     mix = np.resize(_MIX, words.shape[1])
     hashed = (words * mix).sum(axis=1, dtype=np.uint64)
     hashed ^= hashed >> np.uint64(29)
-    _, first, inverse = np.unique(hashed, return_index=True, return_inverse=True)
+    keys, first, inverse = np.unique(hashed, return_index=True, return_inverse=True)
     inverse = inverse.ravel()
     if np.array_equal(words[first][inverse], words):
-        return first, inverse
+        return first, inverse, keys
     rows = np.ascontiguousarray(words).view(np.dtype((np.void, 8 * words.shape[1]))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    return first, inverse.ravel()
+    return first, inverse.ravel(), None
+
+
+class ConstraintMemo:
+    """The constraints of every genome computed in a run, looked up by its masked bits.
+
+    Constraints depend only on the masked genome (not on the noisy strengths), and
+    offspring often repeat a genome seen in an earlier generation (most of them at
+    small N, where there are few distinct genomes). Each batch of newly computed
+    genomes is stored as one chunk sorted by key, so storing never copies what is
+    already stored; a lookup is exact (the key found is checked against the bits).
+    """
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+        self.chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (sorted keys, words, constraints)
+
+    def __len__(self) -> int:
+        return sum(len(keys) for keys, _, _ in self.chunks)
+
+    def lookup(self, canon: np.ndarray, words: np.ndarray, keys: np.ndarray | None) -> np.ndarray:
+        """Constraints ``(U, 4)`` of distinct canonical genomes with their words and keys (:func:`distinct_rows`)."""
+        n = self.problem.n
+        if keys is None:  # a hash collision: compute, do not store
+            return _constraints(canon[:, :n], canon[:, n:], self.problem)
+        values = np.empty((len(keys), 4), dtype=bool)
+        todo = np.arange(len(keys))
+        for stored_keys, stored_words, stored_values in self.chunks:
+            if not len(todo):
+                break
+            pos = np.minimum(np.searchsorted(stored_keys, keys[todo]), len(stored_keys) - 1)
+            hit = stored_keys[pos] == keys[todo]
+            hit[hit] = (stored_words[pos[hit]] == words[todo[hit]]).all(axis=1)
+            values[todo[hit]] = stored_values[pos[hit]]
+            todo = todo[~hit]
+        if len(todo):
+            values[todo] = _constraints(canon[todo, :n], canon[todo, n:], self.problem)
+            todo = todo[np.argsort(keys[todo], kind="stable")]
+            self.chunks.append((keys[todo], words[todo], values[todo]))
+        return values
+
+    def __call__(self, pop: np.ndarray) -> np.ndarray:
+        """Constraints ``(P, 4)`` of any population (raw genomes)."""
+        canon = np.concatenate(masked_edges(pop, self.problem.n), axis=1)
+        words = packed_genomes(canon)
+        first, inverse, keys = distinct_rows(words)
+        return self.lookup(canon[first], words[first], keys)[inverse]
 
 
 def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
@@ -114,20 +161,20 @@ class _Evaluated:
         return _Evaluated(self.pop[index], self.canon[index], self.words[index], sat)
 
 
-def _survivors(group: _Evaluated, mu: int, problem: Problem, sigma: float, rng):
+def _survivors(group: _Evaluated, mu: int, memo: ConstraintMemo, problem: Problem, sigma: float, rng):
     """The best ``mu`` of ``group`` under freshly noised strengths, best first, with their fronts.
 
     Distinct genomes are evaluated and ranked once; crowding is over everyone.
-    Constraints are computed only for genomes that are not among the rows whose
-    constraints ``group`` carries (the previous survivors, which come first).
+    The rows whose constraints ``group`` carries (the previous survivors, first)
+    keep them; the others come from the memo.
     """
-    first, inverse = distinct_rows(group.words)
+    first, inverse, keys = distinct_rows(group.words)
     canon = group.canon[first]
     sat = np.empty((len(first), 4), dtype=bool)
     carried = first < len(group.sat)
     sat[carried] = group.sat[first[carried]]
     new = ~carried
-    sat[new] = _constraints(canon[new, : problem.n], canon[new, problem.n :], problem)
+    sat[new] = memo.lookup(canon[new], group.words[first[new]], None if keys is None else keys[new])
     f = _minimised(canon, problem.n, sat, *_noisy(problem, sigma, rng))
     keep, ranks = select_best(f, mu, inverse=inverse)
     return group.take(keep, sat[inverse[keep]]), ranks
@@ -219,17 +266,18 @@ def nsga2(problem: Problem, *, settings: NSGA2Settings = TABLE1, rng=None, initi
     n, length = problem.n, problem.length
     mu = settings.population_size(n)
     k = settings.tournament_size(mu)
+    memo = ConstraintMemo(problem)
     pop = rng.random((mu, length)) < settings.init_probability
     if initial is not None:
         initial = np.atleast_2d(np.asarray(initial, dtype=bool))[:mu]
         if initial.shape[1] != length:
             raise ValueError(f"initial genomes have length {initial.shape[1]}, the problem needs {length}")
         pop[: len(initial)] = initial
-    current, ranks = _survivors(_Evaluated.of(pop, n), mu, problem, settings.noise_sigma, rng)
+    current, ranks = _survivors(_Evaluated.of(pop, n), mu, memo, problem, settings.noise_sigma, rng)
     for _ in range(settings.generations):
         parents = current.pop[tournament(mu, mu, k, rng)]
         children = uniform_crossover(parents, settings.crossover_probability, rng)
         children = uniform_mutation(children, settings.mutation_probability, settings.mutation, rng)
         merged = current + _Evaluated.of(children, n)
-        current, ranks = _survivors(merged, mu, problem, settings.noise_sigma, rng)
+        current, ranks = _survivors(merged, mu, memo, problem, settings.noise_sigma, rng)
     return RunResult(current.pop, current.sat, ranks)
