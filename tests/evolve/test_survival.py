@@ -82,7 +82,8 @@ def test_constraint_memo_matches_direct_constraints():
         pops.append(pop)
         assert np.array_equal(memo(pop), constraints(pop, problem))
     canon = np.concatenate(masked_edges(np.concatenate(pops), n), axis=1)
-    assert len(memo.chunks) == 3 and len(memo) == len(np.unique(canon, axis=0))
+    assert len(memo) == len(np.unique(canon, axis=0))  # every distinct genome stored once
+    assert 1 <= len(memo.chunks) < 3 and all((keys[1:] >= keys[:-1]).all() for keys, _, _ in memo.chunks)
 
 
 def test_carried_constraints_are_those_of_the_survivors():

@@ -87,8 +87,9 @@ class ConstraintMemo:
     Constraints depend only on the masked genome (not on the noisy strengths), and
     offspring often repeat a genome seen in an earlier generation (most of them at
     small N, where there are few distinct genomes). Each batch of newly computed
-    genomes is stored as one chunk sorted by key, so storing never copies what is
-    already stored; a lookup is exact (the key found is checked against the bits).
+    genomes is stored as a chunk sorted by key and chunks of similar size are
+    merged, so a lookup searches a few sorted arrays and storing copies little; a
+    lookup is exact (the key found is checked against the bits).
     """
 
     def __init__(self, problem: Problem):
@@ -117,6 +118,12 @@ class ConstraintMemo:
             values[todo] = _constraints(canon[todo, :n], canon[todo, n:], self.problem)
             todo = todo[np.argsort(keys[todo], kind="stable")]
             self.chunks.append((keys[todo], words[todo], values[todo]))
+            # merge equal-sized neighbours (a binary counter): O(log) chunks to search, each entry copied O(log) times
+            while len(self.chunks) > 1 and len(self.chunks[-2][0]) <= 2 * len(self.chunks[-1][0]):
+                (k1, w1, v1), (k2, w2, v2) = self.chunks[-2:]
+                order = np.argsort(np.concatenate([k1, k2]), kind="stable")
+                self.chunks[-2:] = [(np.concatenate([k1, k2])[order], np.concatenate([w1, w2])[order],
+                                     np.concatenate([v1, v2])[order])]
         return values
 
     def __call__(self, pop: np.ndarray) -> np.ndarray:
