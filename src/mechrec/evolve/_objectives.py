@@ -112,8 +112,8 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     out[:, 0] = mobility == 1
     out[:, 1] = ~(active & (counts == 0)).any(axis=1)
     out[:, 2] = bodies.n_bodies + grounded.any(axis=1) >= 4
-    both = active[:, rows] & active[:, cols]
-    out[:, 3] = ~(both & problem.close).any(axis=1) if problem.close.any() else True
+    close = np.flatnonzero(problem.close)  # only the close pairs can break (iv)
+    out[:, 3] = ~(active[:, rows[close]] & active[:, cols[close]]).any(axis=1)
     return out
 
 
