@@ -18,6 +18,8 @@
 4. **Ground flags**: a candidate's joint is flagged ground when the ground-pivot
    detector is confident (``ground_strength >= ground_threshold``); every other
    joint follows the graph rule of design.md (a joint on exactly one body is ground).
+   The ranking weighs every candidate's ground joints against the detector's ground
+   strengths (:func:`mechrec.recognition._ranking.likelihood_scores`).
 """
 
 from __future__ import annotations
@@ -63,8 +65,14 @@ class RecognitionSettings:
     """Use the model's learned connection classifier (:mod:`mechrec.vision._links`)
     when it has one; otherwise, or when False, the paper's geodesic time (with the
     straight-segment coverage of :mod:`mechrec.vision._connections`)."""
-    ground_threshold: float = 0.0
-    """Ground-pivot decision value above which a joint is flagged ground."""
+    ground_threshold: float = 6.0
+    """Ground-pivot decision value (log-odds) above which a joint is flagged ground
+    for the optimizer and in the candidates. High, because a wrong flag is a hard
+    constraint the truth cannot meet: on the held-out-scan split of ``mech130``
+    (5 runs a test image, study-trained detector) success was 34.6 % with 0, 46.2 %
+    with 2, 53.8 % with 4 and 54.6 % with 6 (with the ground evidence in the
+    ranking); on the ``mech130`` test split 60.0 % with 0 and 68.0 % with 6. Weaker
+    ground evidence enters the ranking instead (:mod:`mechrec.recognition._ranking`)."""
     runs: int = 1
     top: int | None = 10
     """Candidates kept in the result (None: all)."""
@@ -73,9 +81,11 @@ class RecognitionSettings:
     seed_population: bool = True
     """Seed NSGA-II with hypotheses read off the strengths (beyond the paper)."""
     frame_edges: bool = False
-    """Keep connection strengths between two confident ground pivots. The frame is
-    implicit and never an edge (design.md), so by default they are zeroed: a shared
-    hatched base line must not join two pivots into a drawn body."""
+    """Keep the paper's connection strengths between two confident ground pivots.
+    The frame is implicit and never an edge (design.md), so by default they are
+    zeroed: a shared hatched base line must not join two pivots into a drawn body.
+    The connection classifier needs no such rule (it is trained with pivot pairs
+    as non-edges), so its strengths are never zeroed."""
     max_side: int = 2000
     """Images larger than this on a side are downscaled for detection."""
 
@@ -141,7 +151,7 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     else:
         conn = connection_strengths(ink_gray(image), xy, probability, radius)
     flags = _ground_flags(gstrength, n, settings.ground_threshold)
-    if not settings.frame_edges:
+    if not settings.frame_edges and links is None:
         conn[np.ix_(flags, flags)] = 0.0
     t2 = time.perf_counter()
     return Prepared(int(w), int(h), xy, strength, gstrength, radius, conn, probability, flags,
@@ -158,7 +168,8 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
-    return rerank(cands, prep.probability, prep.conn, ranking=settings.ranking, limit=settings.top)
+    return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,
+                  limit=settings.top)
 
 
 def recognize_array(

@@ -11,13 +11,24 @@ read as the probability that the joint (pair) is real, so
     score(H) = sum_{j in H} logit(q_j) + sum_{(i, k) in H} logit(p_ik) + const,
 
 with ``p`` the connection strengths and ``q`` the calibrated probability that a
-detection is a joint (see ``RecognitionSettings.joint_calibration``). The paper's order is kept as
+detection is a joint (see ``RecognitionSettings.joint_calibration``), plus a
+tempered ground term: half the ground-pivot detector's log-odds (clipped to ±4) for
+each ground joint of the hypothesis, minus it for each moving joint. (On the
+held-out-scan split of ``mech130``, 5 runs an image: top-1/3/5 35.4/53.8/54.6 %
+with it and the optimizer's ground flags at log-odds 6, 35.4/48.5/52.3 % with no
+ground evidence at all, 43.1/49.2/53.1 % with flags at 4 and no ground term.) Candidates in
+which some body cannot move (an immobile dyad or truss hung on the frame beside a
+one-DOF part: Kutzbach's count still says 1, and the paper's constraints accept it)
+are ranked after every candidate whose bodies all move
+(:func:`mechrec.model.instantaneous_analysis`). The paper's order is kept as
 ``ranking='paper'``.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from mechrec.model import instantaneous_analysis
 
 _EPS = 1e-3
 
@@ -27,23 +38,33 @@ def _logit(p):
     return np.log(p / (1 - p))
 
 
-def likelihood_scores(candidates, joint_probability, connection_strength) -> np.ndarray:
+def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
+                      ground_weight: float = 0.5, ground_clip: float = 4.0) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
     probabilities in [0, 1] (the pipeline calibrates the SVM decision values).
+    ``ground_strength`` (N,), the ground-pivot detector's log-odds, adds
+    ``ground_weight * clip(g, ±ground_clip)`` for each of the candidate's ground
+    joints and subtracts it for each of its moving joints (tempered: the detector's
+    log-odds are over-confident on kinds of drawing it was not trained on).
     """
     lq = _logit(joint_probability)
     lp = _logit(connection_strength)
+    lg = None if ground_strength is None else ground_weight * np.clip(np.asarray(ground_strength, float),
+                                                                       -ground_clip, ground_clip)
     out = np.empty(len(candidates))
     for k, cand in enumerate(candidates):
         idx = np.asarray(cand.detection_indices, int)
         e = np.array(cand.edges, int).reshape(-1, 2)
         out[k] = lq[idx].sum() + lp[idx[e[:, 0]], idx[e[:, 1]]].sum()
+        if lg is not None:
+            out[k] += float(np.sum(np.where(cand.mechanism.ground_mask(), lg[idx], -lg[idx])))
     return out
 
 
-def rerank(candidates, joint_probability, connection_strength, *, ranking: str = "likelihood", limit=None):
+def rerank(candidates, joint_probability, connection_strength, ground_strength=None, *,
+           ranking: str = "likelihood", limit=None):
     """Candidates in the chosen order, ranks renumbered from 1, at most ``limit``."""
     from dataclasses import replace
 
@@ -51,8 +72,9 @@ def rerank(candidates, joint_probability, connection_strength, *, ranking: str =
         raise ValueError(f"ranking must be 'likelihood' or 'paper', got {ranking!r}")
     cands = list(candidates)
     if ranking == "likelihood" and cands:
-        scores = likelihood_scores(cands, joint_probability, connection_strength)
-        order = np.argsort(-scores, kind="stable")
+        scores = likelihood_scores(cands, joint_probability, connection_strength, ground_strength)
+        stuck = np.array([bool(instantaneous_analysis(c.mechanism).immobile_bodies) for c in cands])
+        order = np.lexsort((-scores, stuck))  # candidates whose every body moves first, then by score
         cands = [replace(cands[i], extra={**cands[i].extra, "score": float(scores[i])}) for i in order]
     cands = cands[:limit] if limit is not None else cands
     return [replace(c, rank=k) for k, c in enumerate(cands, start=1)]

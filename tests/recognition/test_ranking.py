@@ -1,0 +1,51 @@
+import numpy as np
+
+from mechrec.model import Candidate, Joint, Mechanism, instantaneous_analysis, kutzbach
+from mechrec.recognition._ranking import likelihood_scores, rerank
+
+# Seven detections: a four-bar 0-1-2-3 (pivots 0, 3) and a dyad 4-5-6 (pivots 4, 6).
+XY = np.array([[0, 0], [20, 60], [90, 70], [100, 0], [200, 0], [230, 50], [260, 0]], float)
+
+
+def _cand(edges, used):
+    joints = [Joint(*XY[d]) for d in used]
+    local = {d: k for k, d in enumerate(used)}
+    mech = Mechanism.from_edges(joints, [(local[i], local[j]) for i, j in edges])
+    return Candidate(mech, 0, tuple((local[i], local[j]) for i, j in edges), kutzbach(mech), True, {}, tuple(used))
+
+
+def _evidence():
+    q = np.full(7, 0.9)
+    conn = np.full((7, 7), 0.01)
+    for i, j in [(0, 1), (1, 2), (2, 3), (4, 5), (5, 6)]:
+        conn[i, j] = conn[j, i] = 0.99
+    return q, conn
+
+
+def test_a_candidate_with_an_immobile_body_ranks_after_one_whose_bodies_all_move():
+    q, conn = _evidence()
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    with_dyad = _cand([(0, 1), (1, 2), (2, 3), (4, 5), (5, 6)], [0, 1, 2, 3, 4, 5, 6])
+    # Kutzbach says 1 for both (the dyad is a structure: 0 DOF), and the dyad explains more evidence ...
+    assert kutzbach(with_dyad.mechanism) == 1 and instantaneous_analysis(with_dyad.mechanism).immobile_bodies
+    s = likelihood_scores([four_bar, with_dyad], q, conn)
+    assert s[1] > s[0]
+    # ... but cannot move, so the four-bar comes first
+    ranked = rerank([with_dyad, four_bar], q, conn)
+    assert [c.detection_indices for c in ranked] == [(0, 1, 2, 3), (0, 1, 2, 3, 4, 5, 6)]
+    assert [c.rank for c in ranked] == [1, 2]
+
+
+def test_ground_evidence_prefers_the_hypothesis_whose_pivots_carry_ground_symbols():
+    q, conn = _evidence()
+    for i, j in [(1, 3), (3, 0)]:
+        conn[i, j] = conn[j, i] = 0.99
+    a = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])  # pivots 0 and 3
+    b = _cand([(1, 0), (0, 3), (3, 2)], [0, 1, 2, 3])  # pivots 1 and 2
+    assert set(a.mechanism.ground) == {0, 3} and set(b.mechanism.ground) == {1, 2}
+    g = np.array([5.0, -5.0, -5.0, 5.0, 0, 0, 0])
+    sa, sb = likelihood_scores([a, b], q, conn)
+    assert np.isclose(sa, sb)  # the connections alone cannot tell them apart
+    ga, gb = likelihood_scores([a, b], q, conn, g)
+    assert ga - gb == 2 * 0.5 * 4.0 * 4  # four joints, each +-0.5 * clip(5, 4)
+    assert rerank([b, a], q, conn, g)[0].mechanism.ground == a.mechanism.ground
