@@ -9,6 +9,7 @@ is "weak", a pair on two bodies above 0.5 is "strong": both mislead the optimize
 
     python docs/connections/evaluate.py --data /tmp/det-test --out docs/connections
     python docs/connections/evaluate.py --data /tmp/det-test --loso /tmp/det-train --out docs/connections
+    python docs/connections/evaluate.py --data /tmp/det-test --figure 0050 --out docs/connections
 
 ``--loso TRAIN`` also trains a classifier on TRAIN's images of all style families but
 one, for each family in turn, and scores it on that family's test images: how the
@@ -60,6 +61,31 @@ def table(results, methods):
     return "\n".join(lines)
 
 
+def figure(img, model, path):
+    """The two strengths of every pair of matched joints over one figure, side by side."""
+    import matplotlib.pyplot as plt
+
+    from mechrec.vision._connections import connection_strengths
+    from mechrec.vision._train_links import image_pairs
+
+    X, y, pairs, (xy, prob, radius) = image_pairs(img, model, return_detections=True)
+    paper = connection_strengths(img.gray, xy, prob, radius)[pairs[:, 0], pairs[:, 1]]
+    learned = 1.0 / (1.0 + np.exp(-model.links.trees.decision_function(X)))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2))
+    for ax, s, title in zip(axes, (paper, learned), ("the paper's geodesic strength", "connection classifier"),
+                            strict=True):
+        ax.imshow(img.gray, cmap="gray", vmin=0, vmax=1)
+        for (i, j), v, truth in zip(pairs, s, y, strict=True):
+            ax.plot(*xy[[i, j]].T, color=plt.cm.RdYlGn(v), lw=1 + 3 * v, ls="-" if truth else ":", alpha=0.9)
+        wrong = int(np.sum(y & (s < 0.5)) + np.sum(~y & (s > 0.5)))
+        ax.set_title(f"{title}: {wrong} of {len(y)} pairs on the wrong side of 0.5")
+        ax.set_axis_off()
+    fig.suptitle(f"{img.name} ({img.style}): solid = same body, dotted = not; colour and width = strength")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--data", required=True, help="annotated test images (mechrec synth output)")
@@ -67,6 +93,8 @@ def main(argv=None):
     p.add_argument("--loso", default=None, metavar="TRAIN", help="also score leave-one-style-out classifiers")
     p.add_argument("--n", type=int, default=None, help="use the first N test images")
     p.add_argument("--out", default="docs/connections")
+    p.add_argument("--figure", metavar="NAME", default=None,
+                   help="only draw both strengths over this test image (out/example-NAME.png)")
     args = p.parse_args(argv)
 
     from mechrec.vision import DetectorModel, default_model
@@ -75,6 +103,12 @@ def main(argv=None):
     model = DetectorModel.load(args.model) if args.model else default_model()
     if model.links is None:
         sys.exit(f"evaluate.py: error: {args.model or 'the shipped model'}: has no connection classifier")
+    if args.figure:
+        from mechrec.vision._data import load_training_image
+
+        out = Path(args.out)
+        figure(load_training_image(Path(args.data) / f"{args.figure}.json"), model, out / f"example-{args.figure}.png")
+        return
     test = load_dataset(args.data, progress=True)[: args.n]
     styles, y, paper, X = score(test, model)
     learned = 1.0 / (1.0 + np.exp(-model.links.trees.decision_function(X)))
