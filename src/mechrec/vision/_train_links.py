@@ -31,6 +31,9 @@ class LinkSettings:
     detection_floor: float = -3.0
     """Detections of a two-stage model scoring above this are candidates, as in
     recognition (a first-stage-only model keeps the paper's 0)."""
+    min_probability: float = 0.08
+    """Detections kept as context (lightened patches, joints in the way): those at
+    least this probable, as recognition kept them when the shipped model was trained."""
 
 
 def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_detections: bool = False):
@@ -43,7 +46,7 @@ def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_d
     from mechrec.vision._evaluate import greedy_match, tolerance
 
     det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0)
-    keep, prob = select_detections(det.strength)
+    keep, prob = select_detections(det.strength, min_probability=settings.min_probability)
     xy, radius = det.xy[keep], det.radius[keep]
     match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
     true = np.nonzero(match >= 0)[0]
