@@ -49,3 +49,20 @@ def test_ground_evidence_prefers_the_hypothesis_whose_pivots_carry_ground_symbol
     ga, gb = likelihood_scores([a, b], q, conn, g)
     assert ga - gb == 2 * 0.5 * 4.0 * 4  # four joints, each +-0.5 * clip(5, 4)
     assert rerank([b, a], q, conn, g)[0].mechanism.ground == a.mechanism.ground
+
+
+def test_edges_to_a_doubtful_detection_are_discounted_by_its_probability():
+    # detection 4 (a letter beside the link, say) has strong conditional connections to 0 and 1
+    q, conn = _evidence()
+    q[4] = 0.2
+    conn[0, 4] = conn[4, 0] = conn[1, 4] = conn[4, 1] = 0.99
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    joints = [Joint(*XY[d]) for d in (0, 1, 2, 3, 4)]
+    mech = Mechanism(tuple(joints), ((0, 1, 4), (1, 2), (2, 3)))
+    with_letter = Candidate(mech, 0, mech.edges, kutzbach(mech), True, {}, (0, 1, 2, 3, 4))
+    s = likelihood_scores([four_bar, with_letter], q, conn)
+    # the letter's two edges would add 2 * logit(0.99) = 9.2 and its joint term logit(0.2) = -1.4;
+    # discounted by sqrt(0.2 * 0.9) they add 2 * logit(0.42) = -0.6
+    expected = np.log(0.2 / 0.8) + 2 * np.log(0.99 * np.sqrt(0.18) / (1 - 0.99 * np.sqrt(0.18)))
+    assert np.isclose(s[1] - s[0], expected)
+    assert s[0] > s[1]

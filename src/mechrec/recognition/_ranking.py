@@ -8,11 +8,18 @@ instead by the log-likelihood of the whole detection set under the hypothesis:
 each detected joint and each pair is either used or not, and a strength ``s`` is
 read as the probability that the joint (pair) is real, so
 
-    score(H) = sum_{j in H} logit(q_j) + sum_{(i, k) in H} logit(p_ik) + const,
+    score(H) = sum_{j in H} logit(q_j) + sum_{(i, k) in H} logit(p_ik sqrt(q_i q_k)) + const,
 
 with ``p`` the connection strengths and ``q`` the calibrated probability that a
-detection is a joint (see ``RecognitionSettings.joint_calibration``), plus a
-tempered ground term: half the ground-pivot detector's log-odds (clipped to ±4) for
+detection is a joint (see ``RecognitionSettings.joint_calibration``). The connection
+classifier's ``p`` is the probability of a shared body *given* that both detections
+are joints (it is trained on pairs of true joints only), and it can be high for a
+letter or a ground symbol beside a link, so an edge's evidence is discounted by the
+geometric mean of its joints' probabilities (the full product ``q_i q_k`` would
+charge a faint true joint twice). On the ``mech130`` test split, 5 runs an image,
+top-1 went from 54.7 % (``p`` alone) to 68.0 % (46.7 % with the full product); on
+the held-out-scan split from 35.4 % to 49.2 % (47.7 %). There is also a
+tempered ground term, half the ground-pivot detector's log-odds (clipped to ±4) for
 each ground joint of the hypothesis, minus it for each moving joint. (On the
 held-out-scan split of ``mech130``, 5 runs an image: top-1/3/5 35.4/53.8/54.6 %
 with it and the optimizer's ground flags at log-odds 6, 35.4/48.5/52.3 % with no
@@ -49,8 +56,9 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     joints and subtracts it for each of its moving joints (tempered: the detector's
     log-odds are over-confident on kinds of drawing it was not trained on).
     """
-    lq = _logit(joint_probability)
-    lp = _logit(connection_strength)
+    q = np.clip(np.asarray(joint_probability, float), 0.0, 1.0)
+    lq = _logit(q)
+    lp = _logit(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]))
     lg = None if ground_strength is None else ground_weight * np.clip(np.asarray(ground_strength, float),
                                                                        -ground_clip, ground_clip)
     out = np.empty(len(candidates))
