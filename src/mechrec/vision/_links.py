@@ -82,16 +82,9 @@ def pair_features(
 ) -> np.ndarray:
     """Features of every pair ``i < j`` in ``np.triu_indices(N, 1)`` order, (N(N-1)/2, F).
 
-    Parameters
-    ----------
-    gray : (H, W) float ndarray
-        Grayscale image in [0, 1], white 1, ink 0.
-    xy : (N, 2) float ndarray
-        Joint positions (x, y) in pixels of ``gray``.
-    probability : (N,) float ndarray
-        Probability that each detection is a joint (lightens its patch, as in §3.1.2).
-    radius : float or (N,) float ndarray
-        Detected pin radius of each joint in pixels.
+    Parameters as :func:`mechrec.vision.connection_strengths`, with ``probability``
+    (N,), the probability that each detection is a joint, in place of the strength
+    (it lightens the joints' patches, as in §3.1.2); columns :data:`FEATURE_NAMES`.
     """
     from scipy import ndimage as ndi
 
