@@ -22,6 +22,17 @@ def test_seeds_are_thresholded_hypotheses():
     assert active[0].tolist() == [True, True, False, False] and adj[0, 0, 1]
 
 
+def test_leave_one_out_seeds_drop_each_joint_of_the_middle_hypothesis_with_its_edges():
+    cs = np.array([[0, 0.9, 0.2, 0.1], [0.9, 0, 0.65, 0.1], [0.2, 0.65, 0, 0.45], [0.1, 0.1, 0.45, 0]])
+    seeds = evidence_seeds(np.ones(4), cs, thresholds=(0.4, 0.5, 0.7), leave_one_out=True)
+    # the middle threshold (0.5) is the chain 0-1-2; each of its three joints left out in turn
+    assert seeds.shape == (3 + 3, 4 + 6)
+    assert (seeds[3] == encode([1, 2], [(1, 2)], 4)).all()
+    assert (seeds[4] == encode([0, 2], [], 4)).all()
+    assert (seeds[5] == encode([0, 1], [(0, 1)], 4)).all()
+    assert (seeds[:3] == evidence_seeds(np.ones(4), cs, thresholds=(0.4, 0.5, 0.7))).all()
+
+
 def test_initial_genomes_enter_the_first_population():
     truth = atlas()["four-bar"].mechanism(rng=0)
     det = parameterized_detections(truth, MEDIUM, rng=0)

@@ -11,7 +11,8 @@ from mechrec.evolve._settings import TABLE1, NSGA2Settings
 from mechrec.model import Candidate
 
 
-def evidence_seeds(joint_strength, connection_strength, *, thresholds=(0.3, 0.4, 0.5, 0.6, 0.7)) -> np.ndarray:
+def evidence_seeds(joint_strength, connection_strength, *, thresholds=(0.3, 0.4, 0.5, 0.6, 0.7),
+                   leave_one_out: bool = False) -> np.ndarray:
     """Hypotheses read straight off the strengths, to seed the initial population.
 
     For each threshold t: the edges are the pairs with connection strength >= t and
@@ -20,9 +21,14 @@ def evidence_seeds(joint_strength, connection_strength, *, thresholds=(0.3, 0.4,
     already the truth, and NSGA-II only has to confirm it; with poor strengths they
     are ordinary individuals that selection discards.
 
+    With ``leave_one_out``, also the middle threshold's hypothesis without each of
+    its joints in turn (and that joint's edges): when one false detection is
+    strongly connected to true joints (a letter or a ground symbol on a link), the
+    truth is one joint away from a seed instead of a few bits at once.
+
     Returns
     -------
-    (len(thresholds), L) bool ndarray
+    (len(thresholds) [+ active joints of the middle one], L) bool ndarray
     """
     from mechrec.model import edge_pairs, genome_length
 
@@ -38,6 +44,15 @@ def evidence_seeds(joint_strength, connection_strength, *, thresholds=(0.3, 0.4,
         active[cols[edges]] = True
         out[k, :n] = active
         out[k, n:] = edges
+    if leave_one_out and len(thresholds):
+        mid = out[len(thresholds) // 2]
+        extra = []
+        for j in np.flatnonzero(mid[:n]):
+            g = mid.copy()
+            g[j] = False
+            g[n:] &= (rows != j) & (cols != j)
+            extra.append(g)
+        out = np.vstack([out, *extra]) if extra else out
     return out
 
 
@@ -71,6 +86,7 @@ def recognize(
     runs: int = 1,
     limit: int | None = None,
     seed_population: bool = False,
+    seed_leave_one_out: bool = False,
     rng=None,
 ) -> list[Candidate]:
     """Ranked mechanism hypotheses for a set of detections.
@@ -99,6 +115,8 @@ def recognize(
     seed_population : bool
         Start every run from :func:`evidence_seeds` plus random genomes instead of
         random genomes only (beyond the paper; off by default, the paper's method).
+    seed_leave_one_out : bool
+        Seed also the leave-one-joint-out hypotheses (``evidence_seeds(leave_one_out=True)``).
     rng : int, numpy.random.Generator or None
 
     Returns
@@ -108,6 +126,7 @@ def recognize(
         was found.
     """
     problem = Problem.from_detections(joint_strength, connection_strength, positions, d_min=d_min, ground=ground)
-    initial = evidence_seeds(joint_strength, connection_strength) if seed_population else None
+    initial = evidence_seeds(joint_strength, connection_strength, leave_one_out=seed_leave_one_out) \
+        if seed_population else None
     genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial)
     return to_candidates(genomes, f, np.asarray(positions, float).reshape(-1, 2), ground=ground, limit=limit)

@@ -170,6 +170,7 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
         return []
     cands = evolve_recognize(prep.strength, prep.conn, prep.xy, d_min=scaled_d_min(prep.width, prep.height),
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
+                             seed_leave_one_out=settings.seed_population,
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,
