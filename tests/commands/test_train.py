@@ -38,6 +38,19 @@ def test_train_writes_a_deterministic_model(tmp_path, make_four_bar, capsys):
     assert main(["train", "--data", str(d), "--out", str(a), "--no-progress"]) == 2
 
 
+def test_train_adds_the_connection_classifier_unless_told_not_to(tmp_path, make_four_bar, capsys):
+    d = _dataset(tmp_path, make_four_bar)
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    assert main(["train", "--data", str(d), "--out", str(a), "--no-progress"]) == 0
+    assert "connection classifier" in capsys.readouterr().out
+    assert main(["train", "--data", str(d), "--out", str(b), "--no-progress", "--no-links"]) == 0
+    ma, mb = DetectorModel.load(a), DetectorModel.load(b)
+    assert ma.links is not None and mb.links is None
+    # the detector stages come from the same random stream either way
+    np.testing.assert_array_equal(ma.joint_weights, mb.joint_weights)
+    np.testing.assert_array_equal(ma.verifier.joint.value, mb.verifier.joint.value)
+
+
 def test_bad_inputs_exit_2(tmp_path, make_four_bar, capsys):
     assert main(["train", "--data", str(tmp_path / "nowhere"), "--out", str(tmp_path / "m.npz")]) == 2
     d = _dataset(tmp_path, make_four_bar, n=1)

@@ -89,6 +89,21 @@ def test_recognize_command_writes_json_and_overlay(four_bar, tmp_path):
     assert Image.open(ov).size[0] > 800
 
 
+def test_paper_connections_option_uses_the_geodesic_strengths(four_bar, tmp_path):
+    path, ann = four_bar
+    learned = recognize_image(path, rng=0)
+    paper = recognize_image(path, rng=0, settings=RecognitionSettings(learned_links=False))
+    c_learned = np.array([c for *_, c in learned.detections.connections])
+    c_paper = np.array([c for *_, c in paper.detections.connections])
+    assert len(c_learned) == len(c_paper) and not np.allclose(c_learned, c_paper)
+    assert first_match([c.mechanism for c in paper.candidates], ann.mechanism) == 1
+    out = tmp_path / "p.json"
+    proc = cli("recognize", str(path), "--paper-connections", "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    got = np.array([c[2] for c in json.loads(out.read_text())["detections"]["connections"]])
+    np.testing.assert_allclose(got, c_paper, atol=1e-9)
+
+
 def test_blank_image_exits_1(tmp_path):
     path = tmp_path / "blank.png"
     Image.new("RGB", (640, 480), "white").save(path)
