@@ -9,7 +9,7 @@
    use more than a few spurious joints anyway).
 2. **Connections**: the probability that two detected joints share a rigid body,
    from the model's connection classifier (:mod:`mechrec.vision._links`: the
-   paper's normalised geodesic time among two dozen cues of ink along and beside
+   paper's normalised geodesic time among 21 cues of ink along and beside
    the segment between them); for a model without one, or with
    ``learned_links=False``, the paper's normalised geodesic time mapped to [0, 1]
    (:func:`mechrec.vision.connection_strengths`).

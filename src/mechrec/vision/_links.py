@@ -7,7 +7,7 @@ links drawn as two thin parallel outlines (the straight segment between their pi
 runs over the paper inside the outline), outlined plates (their edges run a pin
 radius or more outside the pins), and pairs of neighbouring bodies whose strokes
 touch at the shared pin (the geodesic path runs along both). What tells them apart
-is the combination of cues, so this module describes each pair with a few dozen
+is the combination of cues, so this module describes each pair with 21
 of them (:func:`pair_features`) and a boosted-tree classifier trained on rendered
 figures (:func:`mechrec.vision._train_links.train_links`) turns them into the
 probability that the two joints are on one body. That probability is the
