@@ -77,3 +77,23 @@ def test_reoptimize_is_deterministic_and_holds_a_hand_placed_four_bar():
     # The connection strengths measured on the figure find the drawn links.
     truth = {tuple(sorted(b)) for b in ann["bodies"]}  # a four-bar: every body is one edge
     assert {tuple(sorted(best.detection_indices[i] for i in e)) for e in best.edges} == truth
+
+
+def test_reoptimize_measures_connections_with_the_models_classifier():
+    import dataclasses
+
+    from mechrec.vision import default_model, load_image
+    from mechrec.web._examples import EXAMPLES_DIR
+
+    ann = json.loads((EXAMPLES_DIR / "four-bar.json").read_text())
+    image = load_image(EXAMPLES_DIR / "four-bar.png")
+    data = {"joints": [{"x": j["x"], "y": j["y"], "keep": True} for j in ann["joints"]], "edges": []}
+    learned = reoptimize(image, data, rng=0)
+    paper = reoptimize(image, data, rng=0, model=dataclasses.replace(default_model(), links=None))
+    c_learned = np.array([c for *_, c in learned.detections.connections])
+    c_paper = np.array([c for *_, c in paper.detections.connections])
+    assert not np.allclose(c_learned, c_paper)
+    truth = {tuple(sorted(b)) for b in ann["bodies"]}
+    for rec in (learned, paper):
+        best = rec.candidates[0]
+        assert {tuple(sorted(best.detection_indices[i] for i in e)) for e in best.edges} == truth

@@ -196,6 +196,16 @@ regression on the shipped detector's detections (both stages, strength above -3)
 the 115 training images of ``mech130`` (AUC 0.987; the strength alone 0.986)."""
 
 
+def joint_probability(strength: np.ndarray, *, calibration=JOINT_CALIBRATION) -> np.ndarray:
+    """Probability that each detection is a joint, (N,), from the figure's strengths (N,)."""
+    strength = np.asarray(strength, float)
+    if not len(strength):
+        return np.zeros(0)
+    a, b, c = calibration
+    smax = max(float(strength.max()), 1e-9)
+    return 1.0 / (1.0 + np.exp(-np.clip(a * strength + b * strength / smax + c, -50.0, 50.0)))
+
+
 def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,
                       min_probability: float = 0.08) -> tuple[np.ndarray, np.ndarray]:
     """Which detections reach the optimizer: indices (most probable first) and probabilities.
@@ -206,9 +216,7 @@ def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, ma
     strength = np.asarray(strength, float)
     if not len(strength):
         return np.zeros(0, int), np.zeros(0)
-    a, b, c = calibration
-    smax = max(float(strength.max()), 1e-9)
-    prob = 1.0 / (1.0 + np.exp(-np.clip(a * strength + b * strength / smax + c, -50.0, 50.0)))
+    prob = joint_probability(strength, calibration=calibration)
     keep = np.argsort(-prob, kind="stable")[:max_joints]
     keep = keep[prob[keep] >= min_probability]
     return keep, prob[keep]

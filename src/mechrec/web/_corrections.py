@@ -10,8 +10,9 @@ and set a ground flag. :func:`reoptimize` turns those corrections into inputs of
   on) gets the strongest joint strength, ``max(1, max strength)``, so every
   objective favours using it;
 * connection strengths are recomputed from the image for the working set
-  (dragged joints change the geodesics, §3.1.2); an edge forced on is set to 1,
-  one forced off to 0;
+  (dragged joints change them), by the model's connection classifier as in
+  recognition (the paper's geodesic strength for a model without one); an edge
+  forced on is set to 1, one forced off to 0;
 * ground flags set by the user replace the detector's.
 
 Strengths only bias NSGA-II, so each resulting candidate is then checked against
@@ -117,7 +118,7 @@ def respects(candidate, joints, edges) -> bool:
     return True
 
 
-def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int = 10, progress=None):
+def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int = 10, progress=None, model=None):
     """Recognition result for ``image`` with the corrections of ``data`` held fixed.
 
     Parameters
@@ -128,6 +129,9 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
         ``{"joints": [{"x", "y", "strength", "ground_strength", "radius", "ground", "keep"}],
         "edges": [[i, j, on], ...]}`` (see :func:`parse_corrections`).
 
+    model : DetectorModel, optional
+        Whose connection classifier measures the connections (default: the shipped model).
+
     Returns
     -------
     Recognition
@@ -135,8 +139,9 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     """
     from mechrec.evolve import recognize
     from mechrec.model import Detections, Recognition, scaled_d_min
-    from mechrec.vision import ink_gray
+    from mechrec.vision import default_model, ink_gray, paper_normalize
     from mechrec.vision._connections import connection_strengths
+    from mechrec.vision._links import joint_probability
 
     def tell(stage):
         if progress is not None:
@@ -151,7 +156,15 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     default_r = float(np.median(known)) if known else max(4.0, 0.01 * max(w, h))
     radius = np.array([j.radius if j.radius is not None and j.radius > 0 else default_r for j in joints])
     raw = np.array([j.strength if j.strength is not None else 1.0 for j in joints], float)
-    conn = connection_strengths(ink_gray(image), xy, raw, radius)
+    links = (model or default_model()).links
+    if links is not None and len(xy) >= 2:
+        # hand-placed joints (no strength) are joints for certain
+        measured = np.array([j.strength is not None for j in joints])
+        prob = np.ones(len(joints))
+        prob[measured] = joint_probability(raw[measured])
+        conn = links.strengths(paper_normalize(ink_gray(image)), xy, prob, radius)
+    else:
+        conn = connection_strengths(ink_gray(image), xy, raw, radius)
     strength, conn, ground = corrected_inputs(joints, edges, conn)
     t1 = time.perf_counter()
     tell("optimize")

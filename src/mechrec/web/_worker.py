@@ -71,7 +71,7 @@ def reoptimize_task(payload: dict, progress=None) -> dict:
 
     image = load_image(payload["image"])
     rec = reoptimize(image, payload["corrections"], name=payload.get("name"), rng=int(payload.get("seed", 0)),
-                     top=int(payload.get("top", 10)), progress=progress)
+                     top=int(payload.get("top", 10)), progress=progress, model=_model(payload.get("model")))
     return rec.to_dict()
 
 
