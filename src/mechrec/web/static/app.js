@@ -4,7 +4,7 @@
 const $ = (sel) => document.querySelector(sel);
 const SVG_NS = "http://www.w3.org/2000/svg";
 const STAGES = { queued: "Waiting for a free worker", detect: "Finding joints (HOG + SVM)",
-  connect: "Measuring connections (geodesic time)", optimize: "Searching mechanisms (NSGA-II)", done: "Done" };
+  connect: "Measuring connections", optimize: "Searching mechanisms (NSGA-II)", done: "Done" };
 
 const S = {
   job: null, rec: null, w: 640, h: 480, selected: -1,
