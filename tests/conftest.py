@@ -34,3 +34,9 @@ def make_four_bar():
 @pytest.fixture
 def drawer():
     return _drawings.draw
+
+
+@pytest.fixture
+def neighbour_pairs():
+    """Pairs of a mechanism's joints on two bodies that share a joint, not on one body."""
+    return _drawings.neighbour_pairs

@@ -114,19 +114,14 @@ def main(argv=None):
     learned = 1.0 / (1.0 + np.exp(-model.links.trees.decision_function(X)))
     sets = {"paper": paper, "learned": learned}
     if args.loso:
-        from sklearn.ensemble import HistGradientBoostingClassifier
-
         from mechrec.vision._train_links import LinkSettings
+        from mechrec.vision._train_verifier import fit_trees
 
         tr_styles, tr_y, _, tr_X = score(load_dataset(args.loso, progress=True), model)
         loso = np.zeros(len(y))
-        ls = LinkSettings()
         for st in np.unique(styles):
-            clf = HistGradientBoostingClassifier(max_iter=ls.max_iter, max_leaf_nodes=ls.max_leaf_nodes,
-                                                 learning_rate=ls.learning_rate, l2_regularization=ls.l2_regularization,
-                                                 early_stopping=False, random_state=0)
-            clf.fit(tr_X[tr_styles != st], tr_y[tr_styles != st])
-            loso[styles == st] = clf.predict_proba(X[styles == st])[:, 1]
+            trees = fit_trees(tr_X[tr_styles != st], tr_y[tr_styles != st], LinkSettings(), seed=0)
+            loso[styles == st] = 1.0 / (1.0 + np.exp(-trees.decision_function(X[styles == st])))
         sets["learned, style held out"] = loso
     results = {str(st): {m: counts(y[styles == st], s[styles == st]) for m, s in sets.items()}
                for st in np.unique(styles)}

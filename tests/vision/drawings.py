@@ -70,3 +70,18 @@ def drawn_training_set():
     imgs = [four_bar(rng, radius=float(r))[1] for r in (4, 5, 6, 4, 5, 6)]
     model = train(imgs, settings=TrainSettings(negatives_per_image=60, hard_per_image=60), rng=0)
     return imgs, model
+
+
+def neighbour_pairs(mech):
+    """Pairs on two bodies that share a joint, but not on one body themselves."""
+    edges = set(mech.edges)
+    out = set()
+    for a in mech.bodies:
+        for b in mech.bodies:
+            if a < b and set(a) & set(b):
+                for i in a:
+                    for k in b:
+                        p = tuple(sorted((i, k)))
+                        if i != k and p not in edges:
+                            out.add(p)
+    return sorted(out)

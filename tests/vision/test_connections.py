@@ -11,28 +11,13 @@ def _rendered(topology, style, seed):
     return ink_gray(np.asarray(image, np.float32) / 255.0), ann
 
 
-def _neighbour_pairs(mech):
-    """Pairs on two bodies that share a joint, but not on one body themselves."""
-    edges = set(mech.edges)
-    out = set()
-    for a in mech.bodies:
-        for b in mech.bodies:
-            if a < b and set(a) & set(b):
-                for i in a:
-                    for k in b:
-                        p = tuple(sorted((i, k)))
-                        if i != k and p not in edges:
-                            out.add(p)
-    return sorted(out)
-
-
 @pytest.mark.parametrize("style", STYLES)
-def test_same_body_pairs_stronger_than_neighbour_pairs(style):
+def test_same_body_pairs_stronger_than_neighbour_pairs(style, neighbour_pairs):
     gray, ann = _rendered("watt-binary-ground", style, seed=4)
     m = ann.mechanism
     s = connection_strengths(gray, m.positions, np.ones(m.n_joints), ann.extra["pin_radius"])
     true = [s[i, j] for i, j in m.edges]
-    false = [s[i, j] for i, j in _neighbour_pairs(m)]
+    false = [s[i, j] for i, j in neighbour_pairs(m)]
     assert np.median(true) > np.median(false) + 0.3
     assert np.mean(np.array(true)[:, None] > np.array(false)[None, :]) > 0.9
 

@@ -11,13 +11,6 @@ from mechrec.vision._train import TrainingImage
 from mechrec.vision._train_links import LinkSettings, image_pairs, train_links
 
 
-def _neighbour_pairs(mech):
-    """Pairs on two bodies that share a joint, but not on one body themselves."""
-    edges = set(mech.edges)
-    return sorted({tuple(sorted((i, k))) for a in mech.bodies for b in mech.bodies if set(a) & set(b)
-                   for i in a for k in b if i != k and tuple(sorted((i, k))) not in edges})
-
-
 def _rendered(topology, style, seed):
     image, ann = render_example(topology, style=style, rng=seed, width=800, height=600)
     gray = paper_normalize(ink_gray(np.asarray(image, np.float32) / 255.0))
@@ -28,14 +21,14 @@ def _rendered(topology, style, seed):
 
 
 @pytest.mark.parametrize("style", STYLES)
-def test_shipped_connection_classifier_separates_same_body_from_neighbour_pairs(style):
+def test_shipped_connection_classifier_separates_same_body_from_neighbour_pairs(style, neighbour_pairs):
     # Same figures as the paper-strength test of test_connections.py, with a wider margin.
     links = default_model().links
     assert links is not None
     img, m = _rendered("watt-binary-ground", style, seed=4)
     s = links.strengths(img.gray, m.positions, np.ones(m.n_joints), img.radius)
     true = np.array([s[i, j] for i, j in m.edges])
-    false = np.array([s[i, j] for i, j in _neighbour_pairs(m)])
+    false = np.array([s[i, j] for i, j in neighbour_pairs(m)])
     assert np.median(true) > 0.8 > 0.2 > np.median(false)
     assert np.mean(true[:, None] > false[None, :]) > 0.95
     np.testing.assert_array_equal(s, s.T)
@@ -73,7 +66,7 @@ def test_image_pairs_label_pairs_of_matched_joints_by_body():
 
 
 @pytest.mark.slow
-def test_trained_classifier_round_trips_through_the_model_file_and_is_deterministic(tmp_path):
+def test_trained_classifier_round_trips_through_the_model_file_and_is_deterministic(tmp_path, neighbour_pairs):
     images = [_rendered(t, s, seed)[0] for t, s, seed in [
         ("four-bar", "schematic", 1), ("watt-binary-ground", "colour", 2), ("four-bar", "outline", 3),
         ("watt-ternary-ground", "plate", 4)]]
@@ -90,7 +83,7 @@ def test_trained_classifier_round_trips_through_the_model_file_and_is_determinis
     np.testing.assert_allclose(loaded.strengths(test.gray, m.positions, np.ones(m.n_joints), test.radius), s,
                                rtol=1e-6)
     true = [s[i, j] for i, j in m.edges]
-    false = [s[i, j] for i, j in _neighbour_pairs(m)]
+    false = [s[i, j] for i, j in neighbour_pairs(m)]
     assert np.median(true) > 0.5 > max(false)
 
 

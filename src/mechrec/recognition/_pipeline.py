@@ -126,14 +126,15 @@ class Prepared:
 def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = RecognitionSettings(),
             progress=None) -> Prepared:
     """Detection and connections (stages 1, 2 and the ground flags of 4)."""
-    from mechrec.vision import default_model, detect, ink_gray, paper_normalize
-    from mechrec.vision._connections import connection_strengths
+    from mechrec.vision import default_model, detect, ink_gray
+    from mechrec.vision._links import connection_matrix
 
     t0 = time.perf_counter()
     h, w = image.shape[:2]
     if progress is not None:
         progress("detect")
-    floor = settings.detection_floor if (model or default_model()).verifier is not None else 0.0
+    model = model or default_model()
+    floor = settings.detection_floor if model.verifier is not None else 0.0
     det = detect(image, model, min_strength=floor)
     keep, probability = select_detections(det.strength, calibration=settings.joint_calibration,
                                           max_joints=settings.max_joints, min_probability=settings.min_probability)
@@ -147,13 +148,8 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     # (the second stage's log-odds strengths are not on the [0, 1] scale the cost expects;
     # on 38 training images of mech130: 13 weak true edges and 30 strong false pairs out
     # of 213 and 340, against 18 and 28 with the clipped strengths)
-    links = (model or default_model()).links if settings.learned_links else None
-    if n < 2:
-        conn = np.zeros((n, n))
-    elif links is not None:
-        conn = links.strengths(paper_normalize(ink_gray(image)), xy, probability, radius)
-    else:
-        conn = connection_strengths(ink_gray(image), xy, probability, radius)
+    links = model.links if settings.learned_links else None
+    conn = connection_matrix(ink_gray(image), xy, probability, radius, links=links) if n >= 2 else np.zeros((n, n))
     flags = _ground_flags(gstrength, n, settings.ground_threshold)
     if not settings.frame_edges and links is None:
         conn[np.ix_(flags, flags)] = 0.0

@@ -114,7 +114,6 @@ def pair_features(
     for name in maps:
         maps[name] = 1.0 - _lighten(1.0 - maps[name], pts, rd, prob, settings.light_gain)
 
-    band_cov = np.zeros((n, n))
     for row, (i, j) in enumerate(zip(*iu, strict=True)):
         v = pts[j] - pts[i]
         d = float(np.hypot(*v))
@@ -125,7 +124,6 @@ def pair_features(
         if free <= 1.0:
             feats[2:6] = 1.0
             feats[7:13] = 1.0
-            band_cov[i, j] = band_cov[j, i] = 1.0
         else:
             u = v / d
             a, b = pts[i] + u * rd[i], pts[j] - u * rd[j]
@@ -138,7 +136,6 @@ def pair_features(
                 s = [float(_sample(maps["band"], a + sign * o * r * normal, b + sign * o * r * normal, k).mean())
                      for sign in (1.0, -1.0)]
                 feats[7 + q], feats[10 + q] = max(s), min(s)
-            band_cov[i, j] = band_cov[j, i] = feats[4]
         # other detections near the segment's interior
         others = np.setdiff1d(np.arange(n), [i, j])
         if len(others) and d > 0:
@@ -148,18 +145,36 @@ def pair_features(
             inside = (t > 0.05) & (t < 0.95)
             feats[14] = float(np.sum((inside & (perp < 1.5 * r)) * prob[others]))
             feats[15] = float(np.sum((inside & (perp < 4.0 * r)) * prob[others]))
-    geo_off = geo.copy()
-    np.fill_diagonal(geo_off, 0.0)
-    np.fill_diagonal(band_cov, 0.0)
+    i, j = iu
+    geo_off, band_cov = np.zeros((n, n)), np.zeros((n, n))  # symmetric, zero diagonal
+    geo_off[i, j] = geo_off[j, i] = geo[i, j]
+    band_cov[i, j] = band_cov[j, i] = out[:, 4]
     best_geo = geo_off.max(axis=1)
     best_band = band_cov.max(axis=1)
-    i, j = iu
     out[:, 16] = geo[i, j] / np.maximum(best_geo[i], 1e-6)
     out[:, 17] = geo[i, j] / np.maximum(best_geo[j], 1e-6)
     out[:, 18] = band_cov[i, j] / np.maximum(best_band[i], 1e-6)
     out[:, 19] = band_cov[i, j] / np.maximum(best_band[j], 1e-6)
     out[:, 20] = out[:, 4] * out[:, 1]
     return out
+
+
+def connection_matrix(gray: np.ndarray, xy: np.ndarray, light: np.ndarray, radius: np.ndarray | float, *,
+                      links: LinkModel | None = None) -> np.ndarray:
+    """Connection strengths (N, N) of detections: the classifier's, or the paper's without one.
+
+    ``gray`` is the ink-dark grayscale figure (:func:`mechrec.vision.ink_gray`);
+    ``light`` the per-joint strengths that lighten other joints' patches (the
+    classifier expects the probability that each detection is a joint). With
+    ``links`` the strengths are :meth:`LinkModel.strengths` on the paper-normalised
+    image, else :func:`mechrec.vision.connection_strengths`.
+    """
+    from mechrec.vision._connections import connection_strengths
+    from mechrec.vision._image import paper_normalize
+
+    if links is None:
+        return connection_strengths(gray, xy, light, radius)
+    return links.strengths(paper_normalize(gray), xy, light, radius)
 
 
 @dataclass(frozen=True)

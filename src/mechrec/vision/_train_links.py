@@ -26,6 +26,7 @@ class LinkSettings:
 
     max_iter: int = 200
     max_leaf_nodes: int = 15
+    max_depth: int | None = None
     learning_rate: float = 0.1
     l2_regularization: float = 1.0
     detection_floor: float = -3.0
@@ -81,10 +82,9 @@ def train_links(images, model, settings: LinkSettings | None = None, *, rng=None
     -------
     LinkModel
     """
-    from sklearn.ensemble import HistGradientBoostingClassifier
     from tqdm import tqdm
 
-    from mechrec.vision._verify import Trees
+    from mechrec.vision._train_verifier import fit_trees
 
     settings = LinkSettings() if settings is None else settings
     seed = int(np.random.default_rng(rng).integers(2**31 - 1))
@@ -96,8 +96,4 @@ def train_links(images, model, settings: LinkSettings | None = None, *, rng=None
     X, y = np.concatenate(X), np.concatenate(y)
     if y.all() or not y.any():
         raise ValueError("the training images give only one class of joint pairs (are their bodies annotated?)")
-    clf = HistGradientBoostingClassifier(max_iter=settings.max_iter, max_leaf_nodes=settings.max_leaf_nodes,
-                                         learning_rate=settings.learning_rate,
-                                         l2_regularization=settings.l2_regularization, early_stopping=False,
-                                         random_state=seed)
-    return LinkModel(Trees.from_sklearn(clf.fit(X, y)))
+    return LinkModel(fit_trees(X, y, settings, seed))

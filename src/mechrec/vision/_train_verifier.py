@@ -98,7 +98,13 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
     return (feats[take], pos_label[take]), (gfeats, np.repeat(img.ground, settings.jitter_samples))
 
 
-def _fit(X, y, settings: VerifierSettings, seed: int) -> Trees:
+def fit_trees(X, y, settings, seed: int) -> Trees:
+    """Boosted trees (scikit-learn HGB, no early stopping) fitted to ``(X, y)``, as flat arrays.
+
+    ``settings`` supplies ``max_iter``, ``max_leaf_nodes``, ``max_depth``,
+    ``learning_rate`` and ``l2_regularization`` (:class:`VerifierSettings`,
+    :class:`mechrec.vision._train_links.LinkSettings`).
+    """
     from sklearn.ensemble import HistGradientBoostingClassifier
 
     clf = HistGradientBoostingClassifier(max_iter=settings.max_iter, max_leaf_nodes=settings.max_leaf_nodes,
@@ -165,7 +171,7 @@ def train_verifier(images, model, settings: VerifierSettings | None = None, *, r
     X, y, Xg, yg = np.concatenate(X), np.concatenate(y), np.concatenate(Xg), np.concatenate(yg)
     if y.all() or not y.any() or yg.all() or not yg.any():
         raise ValueError("the training images give only one class of second-stage samples")
-    joint, ground = _fit(X, y, settings, seed), _fit(Xg, yg, settings, seed)
+    joint, ground = fit_trees(X, y, settings, seed), fit_trees(Xg, yg, settings, seed)
     verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold)
     cal = [images[i] for i in sorted(cal_idx)]
     shift = calibration_shift(tqdm(cal, desc="second stage: calibrating", disable=not progress, unit="img"),

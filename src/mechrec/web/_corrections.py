@@ -139,9 +139,8 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     """
     from mechrec.evolve import recognize
     from mechrec.model import Detections, Recognition, scaled_d_min
-    from mechrec.vision import default_model, ink_gray, paper_normalize
-    from mechrec.vision._connections import connection_strengths
-    from mechrec.vision._links import joint_probability
+    from mechrec.vision import default_model, ink_gray
+    from mechrec.vision._links import connection_matrix, joint_probability
 
     def tell(stage):
         if progress is not None:
@@ -157,14 +156,12 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     radius = np.array([j.radius if j.radius is not None and j.radius > 0 else default_r for j in joints])
     raw = np.array([j.strength if j.strength is not None else 1.0 for j in joints], float)
     links = (model or default_model()).links
-    if links is not None and len(xy) >= 2:
-        # hand-placed joints (no strength) are joints for certain
-        measured = np.array([j.strength is not None for j in joints])
-        prob = np.ones(len(joints))
-        prob[measured] = joint_probability(raw[measured])
-        conn = links.strengths(paper_normalize(ink_gray(image)), xy, prob, radius)
-    else:
-        conn = connection_strengths(ink_gray(image), xy, raw, radius)
+    light = raw
+    if links is not None:  # the classifier lightens by joint probability; hand-placed joints are certain
+        measured = np.array([j.strength is not None for j in joints], bool)
+        light = np.ones(len(joints))
+        light[measured] = joint_probability(raw[measured])
+    conn = connection_matrix(ink_gray(image), xy, light, radius, links=links)
     strength, conn, ground = corrected_inputs(joints, edges, conn)
     t1 = time.perf_counter()
     tell("optimize")
