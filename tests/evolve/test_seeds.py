@@ -61,3 +61,37 @@ def test_seeding_finds_mechanisms_the_random_start_misses(name, params, beats_ra
             hits[seeded] += first_match([c.mechanism for c in cands], truth) is not None
     assert hits[True] >= 3
     assert hits[True] > hits[False] or not beats_random
+
+
+def test_a_genome_spanning_groups_is_cut_down_to_each_group_it_touches():
+    from mechrec.evolve._recognize import component_restrictions
+
+    labels = np.array([0, 0, 0, 0, 1, 1, 1, 1, 2])
+    four_bar = [(0, 1), (1, 2), (2, 3)]
+    other = [(4, 5), (5, 6), (6, 7)]
+    spanning = encode(range(8), four_bar + [(3, 4)] + other, 9)
+    cut = component_restrictions(np.vstack([spanning, encode([0, 1, 2, 3], four_bar, 9)]), labels)
+    # only the genome that spans two groups is cut; the false edge 3-4 goes with it
+    assert cut.shape == (2, spanning.shape[0])
+    assert (cut[0] == encode([0, 1, 2, 3], four_bar, 9)).all()
+    assert (cut[1] == encode([4, 5, 6, 7], other, 9)).all()
+    # a group with fewer than four of the genome's joints is not proposed
+    small = encode([0, 1, 2, 3, 8], four_bar + [(3, 8)], 9)
+    assert (component_restrictions(small[None], labels) == encode([0, 1, 2, 3], four_bar, 9)).all()
+
+
+def test_recognize_with_groups_finds_the_mechanism_beside_a_linked_fragment():
+    # a four-bar, and three strong detections of another figure's fragment far from it
+    truth = atlas()["four-bar"].mechanism(rng=0)
+    det = parameterized_detections(truth, CLEAN, rng=0)
+    n = len(det.positions)
+    js = np.concatenate([det.joint_strength, [1.0, 1.0, 1.0]])
+    cs = np.zeros((n + 3, n + 3))
+    cs[:n, :n] = det.connection_strength
+    for i, j in [(n, n + 1), (n + 1, n + 2)]:
+        cs[i, j] = cs[j, i] = 0.95
+    pos = np.vstack([det.positions, det.positions.max(axis=0) + [[400, 0], [450, 40], [500, 0]]])
+    labels = np.array([0] * n + [1] * 3)
+    runs = [recognize(js, cs, pos, d_min=5, components=labels, rng=s) for s in range(3)]
+    assert runs[0] == recognize(js, cs, pos, d_min=5, components=labels, rng=0)  # deterministic
+    assert all(first_match([c.mechanism for c in cands], truth) is not None for cands in runs)

@@ -1,7 +1,7 @@
 import numpy as np
 
 from mechrec.model import Candidate, Joint, Mechanism, instantaneous_analysis, kutzbach
-from mechrec.recognition._ranking import likelihood_scores, rerank
+from mechrec.recognition._ranking import detection_groups, likelihood_scores, rerank
 
 # Seven detections: a four-bar 0-1-2-3 (pivots 0, 3) and a dyad 4-5-6 (pivots 4, 6).
 XY = np.array([[0, 0], [20, 60], [90, 70], [100, 0], [200, 0], [230, 50], [260, 0]], float)
@@ -24,6 +24,7 @@ def _evidence():
 
 def test_a_candidate_with_an_immobile_body_ranks_after_one_whose_bodies_all_move():
     q, conn = _evidence()
+    conn[3, 4] = conn[4, 3] = 0.3  # the dyad's pivot 4 is drawn on the four-bar's base: one group of detections
     four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
     with_dyad = _cand([(0, 1), (1, 2), (2, 3), (4, 5), (5, 6)], [0, 1, 2, 3, 4, 5, 6])
     # Kutzbach says 1 for both (the dyad is a structure: 0 DOF), and the dyad explains more evidence ...
@@ -66,3 +67,21 @@ def test_edges_to_a_doubtful_detection_are_discounted_by_its_probability():
     expected = np.log(0.2 / 0.8) + 2 * np.log(0.99 * np.sqrt(0.18) / (1 - 0.99 * np.sqrt(0.18)))
     assert np.isclose(s[1] - s[0], expected)
     assert s[0] > s[1]
+
+
+def test_detections_with_no_plausible_link_to_a_candidate_do_not_count_for_or_against_it():
+    # the dyad 4-5-6 is a fragment of another figure: no pair to the four-bar reaches 0.2
+    q, conn = _evidence()
+    assert detection_groups(conn).tolist() == [0, 0, 0, 0, 1, 1, 1]
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    joined = _cand([(0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6)], [0, 1, 2, 3, 4, 5, 6])  # a false edge 3-4
+    s_alone, s_joined = likelihood_scores([four_bar, joined], q, conn)
+    assert s_alone > s_joined
+    # the four-bar's score is what it would be on a page without the fragment
+    (s_page,) = likelihood_scores([four_bar], q[:4], conn[:4, :4])
+    assert np.isclose(s_alone, s_page)
+    # once the fragment is linked (pair 3-4 plausible), leaving its joints out costs
+    conn[3, 4] = conn[4, 3] = 0.3
+    assert detection_groups(conn).tolist() == [0] * 7
+    (s_linked,) = likelihood_scores([four_bar], q, conn)
+    assert s_linked < s_alone - 3 * np.log(1 / 0.1)

@@ -30,6 +30,8 @@ def configure(p):
                    help="train the HOG-SVM stage only (the paper's detector; no connection classifier either)")
     p.add_argument("--no-links", action="store_true",
                    help="no connection classifier (recognition then uses the paper's geodesic strengths)")
+    p.add_argument("--degraded", type=int, default=0, metavar="K",
+                   help="also train on K blurred, faded, noisy copies of each image (default 0)")
     p.add_argument("--force", action="store_true", help="overwrite MODEL.npz if it exists")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -52,6 +54,8 @@ def run(args) -> int:
         raise InputError(f"folder {out.parent} does not exist", path=out)
     if not args.C > 0:
         raise InputError(f"--C must be positive, got {args.C}")
+    if args.degraded < 0:
+        raise InputError(f"--degraded must be at least 0, got {args.degraded}")
     if args.hard_rounds < 0:
         raise InputError(f"--hard-rounds must be at least 0, got {args.hard_rounds}")
     images = load_dataset(args.data, args.split, progress=not args.no_progress)
@@ -63,7 +67,8 @@ def run(args) -> int:
 
     try:
         model = train_detector(images, settings=settings, second_stage=not args.no_second_stage,
-                               links=not (args.no_second_stage or args.no_links), rng=args.seed,
+                               links=not (args.no_second_stage or args.no_links), degraded=args.degraded,
+                               rng=args.seed,
                                progress=not args.no_progress, info=info)
     except ValueError as exc:
         raise InputError(f"cannot train the model: {exc}", path=args.data) from None

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from mechrec.evolve._nsga2 import nsga2
-from mechrec.evolve._objectives import Problem
-from mechrec.evolve._postprocess import rank_feasible, to_candidates
+from mechrec.evolve._objectives import Problem, constraints
+from mechrec.evolve._postprocess import canonical, rank_feasible, to_candidates
 from mechrec.evolve._settings import TABLE1, NSGA2Settings
 from mechrec.model import Candidate
 
@@ -56,7 +56,42 @@ def evidence_seeds(joint_strength, connection_strength, *, thresholds=(0.3, 0.4,
     return out
 
 
-def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 1, rng=None, initial=None):
+def component_restrictions(genomes: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Each genome cut down to each group of ``labels`` it touches, when it touches several.
+
+    ``labels`` (N,) groups the detections (the pipeline passes the connected components of
+    the pairs the connection classifier finds plausibly joined). A hypothesis that joins
+    two groups holds a false edge between them; its part inside one group, with that
+    group's edges, is the hypothesis without the other figure's fragment.
+
+    Returns
+    -------
+    (M, L) bool ndarray of canonical genomes (M may be 0).
+    """
+    from mechrec.model import edge_pairs
+
+    labels = np.asarray(labels)
+    n = len(labels)
+    rows, cols = edge_pairs(n)
+    pop = canonical(np.atleast_2d(genomes), n)
+    out = []
+    for g in pop:
+        touched = np.unique(labels[g[:n]])
+        if len(touched) < 2:
+            continue
+        for c in touched:
+            inside = labels == c
+            if inside[g[:n]].sum() < 4:
+                continue
+            h = g.copy()
+            h[:n] &= inside
+            h[n:] &= inside[rows] & inside[cols]
+            out.append(h)
+    return np.array(out, dtype=bool).reshape(-1, pop.shape[1])
+
+
+def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 1, rng=None, initial=None,
+             components=None):
     """R independent NSGA-II runs, final populations merged and post-processed.
 
     Returns
@@ -72,6 +107,11 @@ def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 
     finals = [nsga2(problem, settings=settings, rng=np.random.default_rng(s), initial=initial) for s in seeds]
     pop = np.concatenate([r.population for r in finals])
     sat = np.concatenate([r.satisfied for r in finals])
+    if components is not None:
+        extra = component_restrictions(pop[sat.all(axis=1)], components)
+        if len(extra):
+            pop = np.concatenate([canonical(pop, problem.n), extra])
+            sat = np.concatenate([sat, constraints(extra, problem)])
     return rank_feasible(pop, problem, satisfied=sat)
 
 
@@ -87,6 +127,7 @@ def recognize(
     limit: int | None = None,
     seed_population: bool = False,
     seed_leave_one_out: bool = False,
+    components=None,
     rng=None,
 ) -> list[Candidate]:
     """Ranked mechanism hypotheses for a set of detections.
@@ -117,6 +158,10 @@ def recognize(
         random genomes only (beyond the paper; off by default, the paper's method).
     seed_leave_one_out : bool
         Seed also the leave-one-joint-out hypotheses (``evidence_seeds(leave_one_out=True)``).
+    components : (N,) array_like of int, optional
+        Groups of detections with no plausible link between groups (beyond the
+        paper). Each feasible final genome that spans several groups is also
+        proposed cut down to each of them (:func:`component_restrictions`).
     rng : int, numpy.random.Generator or None
 
     Returns
@@ -128,5 +173,5 @@ def recognize(
     problem = Problem.from_detections(joint_strength, connection_strength, positions, d_min=d_min, ground=ground)
     initial = evidence_seeds(joint_strength, connection_strength, leave_one_out=seed_leave_one_out) \
         if seed_population else None
-    genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial)
+    genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial, components=components)
     return to_candidates(genomes, f, np.asarray(positions, float).reshape(-1, 2), ground=ground, limit=limit)

@@ -278,7 +278,8 @@ def figure6(path, frame, data_dir, model_path, *, max_images: int = 6) -> None:
 
 
 def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out=None, model=None,
-               scheduler=None, workers: int = 2, batch_size: int = 10, progress: bool = True) -> dict:
+               degraded: int = 0, scheduler=None, workers: int = 2, batch_size: int = 10,
+               progress: bool = True) -> dict:
     """Train both detector stages (unless ``model`` is given), run the study, write the report.
 
     Returns paths and numbers.
@@ -294,7 +295,7 @@ def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out
         from mechrec.vision._stages import train_detector
 
         images = [load_training_image(Path(data_dir) / f"{s}.json") for s in train_stems]
-        detector = train_detector(images, rng=seed, progress=progress,
+        detector = train_detector(images, degraded=degraded, rng=seed, progress=progress,
                                   info={"study": "vision", "split": str(split), "held_out": held_out, "seed": seed})
         tmp = out / ".model.tmp.npz"
         detector.save(tmp)

@@ -161,12 +161,14 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
 def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSettings(), rng=None) -> list[Candidate]:
     """NSGA-II, post-processing and ranking (stages 3 and 4)."""
     from mechrec.evolve import recognize as evolve_recognize
+    from mechrec.recognition._ranking import detection_groups
 
     if len(prep.xy) < 4:
         return []
     cands = evolve_recognize(prep.strength, prep.conn, prep.xy, d_min=scaled_d_min(prep.width, prep.height),
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
                              seed_leave_one_out=settings.seed_population,
+                             components=detection_groups(prep.conn),
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,

@@ -29,6 +29,20 @@ one-DOF part: Kutzbach's count still says 1, and the paper's constraints accept 
 are ranked after every candidate whose bodies all move
 (:func:`mechrec.model.instantaneous_analysis`). The paper's order is kept as
 ``ranking='paper'``.
+
+A page can hold more than the mechanism: a fragment of the neighbouring figure,
+pins and links of its own. Its joints are real, so the likelihood above charges
+every hypothesis that leaves them out, and the best-scored candidate became the
+mechanism joined to the fragment by a false edge. The detections are therefore
+split into groups, the connected components of the pairs with connection
+strength >= 0.2 (:func:`detection_groups`), and a hypothesis answers only for the
+groups it touches: the joints and pairs of the other groups add nothing. (The
+optimizer also proposes each candidate cut down to each group it spans,
+:func:`mechrec.evolve.recognize`'s ``components``.) On the held-out-scan split of
+``mech130``, 5 runs an image: success / top-1 / top-3 / top-5 61.5 / 49.2 / 60.8 /
+61.5 % before, 61.5 / 55.4 / 60.8 / 61.5 % with the groups in the ranking, 63.8 /
+53.8 / 63.1 / 63.8 % with the cut candidates too; the ``mech130`` test split is
+unchanged (74.7 / 68.0 / 68.0 / 69.3 %); a threshold of 0.1 gave the same.
 """
 
 from __future__ import annotations
@@ -38,11 +52,27 @@ import numpy as np
 from mechrec.model import instantaneous_analysis
 
 _EPS = 1e-3
+GROUP_THRESHOLD = 0.2
 
 
 def _logit(p):
     p = np.clip(np.asarray(p, float), _EPS, 1 - _EPS)
     return np.log(p / (1 - p))
+
+
+def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) -> np.ndarray:
+    """Group label of each detection, (N,) int: connected components of the pairs
+    whose connection strength is at least ``threshold``.
+
+    Detections in different groups have no plausible link between them: another
+    figure's fragment beside the mechanism, a stray letter.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    c = np.asarray(connection_strength, float)
+    if not len(c):
+        return np.zeros(0, int)
+    return connected_components(c >= threshold, directed=False)[1]
 
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
@@ -61,11 +91,18 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     lp = _logit(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]))
     lg = None if ground_strength is None else ground_weight * np.clip(np.asarray(ground_strength, float),
                                                                        -ground_clip, ground_clip)
+    # Baseline of each group of detections: every joint false, every pair apart.
+    comp = detection_groups(connection_strength)
+    pt = np.clip(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]), _EPS, 1 - _EPS)
+    l0 = np.log1p(-np.clip(q, _EPS, 1 - _EPS))
     out = np.empty(len(candidates))
     for k, cand in enumerate(candidates):
         idx = np.asarray(cand.detection_indices, int)
         e = np.array(cand.edges, int).reshape(-1, 2)
-        out[k] = lq[idx].sum() + lp[idx[e[:, 0]], idx[e[:, 1]]].sum()
+        live = np.flatnonzero(np.isin(comp, comp[idx]))
+        iu = np.triu_indices(len(live), 1)
+        base = l0[live].sum() + np.log1p(-pt[np.ix_(live, live)][iu]).sum()
+        out[k] = base + lq[idx].sum() + lp[idx[e[:, 0]], idx[e[:, 1]]].sum()
         if lg is not None:
             out[k] += float(np.sum(np.where(cand.mechanism.ground_mask(), lg[idx], -lg[idx])))
     return out

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 
 
-def train_detector(images, *, settings=None, second_stage: bool = True, links: bool = True, rng=None,
-                   progress: bool = False, info: dict | None = None):
+def train_detector(images, *, settings=None, second_stage: bool = True, links: bool = True, degraded: int = 0,
+                   rng=None, progress: bool = False, info: dict | None = None):
     """Train the detector model's stages on annotated images.
 
     1. the first stage, HOG + linear SVM with hard-negative mining (the paper's,
@@ -22,8 +22,13 @@ def train_detector(images, *, settings=None, second_stage: bool = True, links: b
        has none (recognition then uses the paper's geodesic strengths) and
        ``info["links_skipped"]`` says why.
 
+    With ``degraded`` > 0 every stage also trains on that many blurred, faded,
+    noisy copies of each image (:mod:`mechrec.vision._degrade`), drawn first from
+    the generator.
+
     The stages draw from one generator in this order, so a model trained with
-    ``links=False`` has the same first two stages as one trained with it.
+    ``links=False`` has the same first two stages as one trained with it (and
+    ``degraded=0`` draws nothing for the copies).
 
     Raises
     ------
@@ -33,6 +38,11 @@ def train_detector(images, *, settings=None, second_stage: bool = True, links: b
     from mechrec.vision._train import train
 
     rng = np.random.default_rng(rng)
+    if degraded:
+        from mechrec.vision._degrade import with_degraded
+
+        images = with_degraded(images, degraded, rng)
+        info = {**(info or {}), "degraded_copies": degraded}
     model = train(images, settings=settings, rng=rng, progress=progress, info=info)
     if second_stage:
         from mechrec.vision._train_verifier import train_verifier

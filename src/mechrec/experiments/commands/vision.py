@@ -21,6 +21,8 @@ def configure(p):
     p.add_argument("--runs", type=positive, default=100, metavar="R", help="recognizer runs per test image (100)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
     p.add_argument("--model", default=None, metavar="MODEL.npz", help="use this detector instead of training one")
+    p.add_argument("--degraded", type=int, default=0, metavar="K",
+                   help="when training: also on K degraded copies of each image (as mechrec train --degraded)")
     p.add_argument("--out", default="vision-study", metavar="DIR", help="output directory (default ./vision-study)")
     add_runner_arguments(p, batch_size=10)
 
@@ -37,7 +39,7 @@ def run(args) -> int:
     if not Path(args.data).is_dir():
         raise InputError("no such dataset folder", path=args.data)
     info = run_vision(args.data, args.split, out, runs=args.runs, seed=args.seed, held_out=args.held_out,
-                      model=args.model, scheduler=args.scheduler, workers=args.workers,
+                      model=args.model, degraded=args.degraded, scheduler=args.scheduler, workers=args.workers,
                       batch_size=args.batch_size, progress=not args.no_progress)
     for k, v in info["measures"].items():
         print(f"{k}: {v}")
