@@ -16,20 +16,23 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 
-def evaluate(model, images, min_strength=0.0):
-    from mechrec.vision import detect
+def evaluate(model, images, data_dir, min_strength=0.0):
+    """Detect on each test image as recognition does (the file as loaded), score against its annotation."""
+    from mechrec.model import load_annotation
+    from mechrec.vision import detect, load_image
     from mechrec.vision._evaluate import score_image
 
     scores, times = [], []
     for img in images:  # loop over images
+        ann = load_annotation(Path(data_dir) / f"{img.name}.json")
+        rgb = load_image(Path(data_dir) / (ann.image or f"{img.name}.png"))
         t = time.perf_counter()
-        det = detect(img.gray, model, min_strength=min_strength)
+        det = detect(rgb, model, min_strength=min_strength)
         times.append(time.perf_counter() - t)
         scores.append(score_image(det, img.joints, img.ground, name=img.name, style=img.style))
     return scores, times
@@ -45,21 +48,22 @@ def main(argv=None):
     ap.add_argument("--n-train", type=int, default=None, help="use only the first N training images")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-second-stage", action="store_true", help="train the first stage only")
+    ap.add_argument("--degraded", type=int, default=1, help="degraded copies of each training image (as mechrec train)")
     ap.add_argument("--min-strength", type=float, default=0.0,
                     help="keep detections above this for the PR curve (recall/precision columns stay at > 0)")
     args = ap.parse_args(argv)
 
-    from mechrec.vision import DetectorModel, TrainSettings, train
+    from mechrec.vision import DetectorModel, TrainSettings
     from mechrec.vision._data import load_dataset
     from mechrec.vision._evaluate import summarize
-    from mechrec.vision._train_verifier import train_verifier
+    from mechrec.vision._stages import train_detector
 
     test = load_dataset(args.test)
     styles = args.styles or sorted({im.style for im in test})
     results = {}
     if args.model:
         model = DetectorModel.load(args.model)
-        scores, times = evaluate(model, test, args.min_strength)
+        scores, times = evaluate(model, test, args.test, args.min_strength)
         for style in styles:
             results[style] = summarize([s for s in scores if s.style == style])
         results["all"] = summarize(scores)
@@ -70,11 +74,10 @@ def main(argv=None):
             t = time.perf_counter()
             rng = np.random.default_rng(args.seed)
             images = [im for im in pool if im.style != style]
-            model = train(images, settings=TrainSettings(), rng=rng)
-            if not args.no_second_stage:
-                model = replace(model, verifier=train_verifier(images, model, rng=rng))
+            model = train_detector(images, settings=TrainSettings(), second_stage=not args.no_second_stage,
+                                   links=False, degraded=args.degraded, rng=rng)
             took = time.perf_counter() - t
-            scores, times = evaluate(model, [im for im in test if im.style == style], args.min_strength)
+            scores, times = evaluate(model, [im for im in test if im.style == style], args.test, args.min_strength)
             results[style] = summarize(scores)
             results[style]["train_s"] = took
             results[style]["median_detect_s"] = float(np.median(times))

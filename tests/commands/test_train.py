@@ -32,7 +32,7 @@ def test_train_writes_a_deterministic_model(tmp_path, make_four_bar, capsys):
                      "--seed", "3", "--no-progress"]) == 0
     ma, mb = DetectorModel.load(a), DetectorModel.load(b)
     np.testing.assert_array_equal(ma.joint_weights, mb.joint_weights)
-    assert ma.info["n_images"] == 2
+    assert ma.info["n_images"] == 2 and ma.info["degraded_copies"] == 1  # one degraded copy of each by default
     assert "trained on 2 images" in capsys.readouterr().out
     # an existing model is not replaced without --force
     assert main(["train", "--data", str(d), "--out", str(a), "--no-progress"]) == 2
@@ -59,3 +59,6 @@ def test_bad_inputs_exit_2(tmp_path, make_four_bar, capsys):
                  "--out", str(tmp_path / "m.npz")]) == 2
     err = capsys.readouterr().err
     assert "split.txt" in err and "0007" in err
+    assert main(["train", "--data", str(d), "--out", str(tmp_path / "m.npz"), "--degraded", "-1"]) == 2
+    assert "--degraded must be at least 0" in capsys.readouterr().err
+    assert not (tmp_path / "m.npz").exists()

@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from mechrec.vision import DetectorModel, default_model, detect
-from mechrec.vision._features import N_FEATURES, candidate_features, context_features, polar_ink, shape_features
+from mechrec.vision._features import (
+    N_FEATURES,
+    N_GROUND_FEATURES,
+    candidate_features,
+    context_features,
+    ground_features,
+    polar_ink,
+    shape_features,
+)
 from mechrec.vision._train_verifier import VerifierSettings, train_verifier
 from mechrec.vision._verify import Trees, Verifier, merge, recentre
 
@@ -39,6 +47,20 @@ def test_features_have_the_documented_width(drawer):
     assert candidate_features(gray, joints, np.full(3, 5.0), ctx).shape == (3, N_FEATURES)
     # rank and relative strength: the strongest candidate has rank 0 and relative strength 0
     assert ctx[0, 3] == 0 and ctx[0, 2] == 0 and ctx[2, 2] == pytest.approx(-0.8)
+
+
+def test_ground_features_add_wider_rings_after_the_joint_features(drawer):
+    gray, joints = _pin_image(drawer)
+    ctx = context_features(np.array([1.0, 0.5, 0.2]), np.zeros(3), np.full(3, 5.0))
+    r = np.full(3, 5.0)
+    g = ground_features(gray, joints, r, ctx)
+    assert g.shape == (3, N_GROUND_FEATURES) and N_GROUND_FEATURES > N_FEATURES
+    # the joint features come first, so trees trained on them alone read the same columns
+    np.testing.assert_array_equal(g[:, :N_FEATURES], candidate_features(gray, joints, r, ctx))
+    np.testing.assert_array_equal(g[:, N_FEATURES:], shape_features(polar_ink(gray, joints, 2 * r)))
+    # the same descriptors of different ink: the wide rings reach the links' far ends and the ground symbols
+    assert N_GROUND_FEATURES - N_FEATURES == N_FEATURES - 6
+    assert not np.allclose(g[:, N_FEATURES:], g[:, : N_FEATURES - 6], atol=0.05)
 
 
 def test_exported_trees_equal_scikit_learns_decision_function():

@@ -7,8 +7,9 @@ mines hard negatives and refits (the first stage, the paper's); then trains the
 second stage, boosted trees that verify and re-centre the first stage's candidates
 from the pin's shape (--no-second-stage to skip it), and last a classifier of which
 detected joints share a rigid body, from ink along and beside the segment between
-them and the paper's geodesic time (--no-links to skip it). Writes an .npz model (no
-pickles). The same data and seed give the same model. The shipped model was
+them and the paper's geodesic time (--no-links to skip it). Every stage also sees a
+blurred, faded, noisy copy of each image (--degraded K for K copies, 0 for none).
+Writes an .npz model (no pickles). The same data and seed give the same model. The shipped model was
 trained with
 
   mechrec synth --out /tmp/det-train --n 300 --seed 11
@@ -30,8 +31,8 @@ def configure(p):
                    help="train the HOG-SVM stage only (the paper's detector; no connection classifier either)")
     p.add_argument("--no-links", action="store_true",
                    help="no connection classifier (recognition then uses the paper's geodesic strengths)")
-    p.add_argument("--degraded", type=int, default=0, metavar="K",
-                   help="also train on K blurred, faded, noisy copies of each image (default 0)")
+    p.add_argument("--degraded", type=int, default=1, metavar="K",
+                   help="also train on K blurred, faded, noisy copies of each image (default 1; 0: as drawn only)")
     p.add_argument("--force", action="store_true", help="overwrite MODEL.npz if it exists")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 

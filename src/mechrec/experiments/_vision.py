@@ -278,7 +278,7 @@ def figure6(path, frame, data_dir, model_path, *, max_images: int = 6) -> None:
 
 
 def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out=None, model=None,
-               degraded: int = 0, scheduler=None, workers: int = 2, batch_size: int = 10,
+               degraded: int = 1, scheduler=None, workers: int = 2, batch_size: int = 10,
                progress: bool = True) -> dict:
     """Train both detector stages (unless ``model`` is given), run the study, write the report.
 

@@ -126,3 +126,22 @@ def candidate_features(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, con
 
 
 N_FEATURES = (5 + HARMONICS) * len(RADII) + 3 + 6
+
+
+GROUND_SCALE = 2.0  # the ground trees also see the rings at twice the pin-radius scale (to 12 R)
+
+
+def ground_features(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, context: np.ndarray) -> np.ndarray:
+    """Ground-tree feature vectors: :func:`candidate_features` followed by the shape of the
+    ink on the same rings at :data:`GROUND_SCALE` times the radius, ``(n, N_GROUND_FEATURES)``.
+
+    A frame is often drawn away from its pin: a short bar to a bracket, or a hanger
+    line up to a hatched base line, beyond the 6 pin radii the joint features see.
+    The wide rings come last, so trees trained on :func:`candidate_features` alone
+    (older models) read the same columns.
+    """
+    wide = shape_features(polar_ink(gray, xy, GROUND_SCALE * np.asarray(radius, float)))
+    return np.concatenate([candidate_features(gray, xy, radius, context), wide], axis=1)
+
+
+N_GROUND_FEATURES = N_FEATURES + (5 + HARMONICS) * len(RADII) + 3

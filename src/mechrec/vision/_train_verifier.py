@@ -21,7 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.vision._features import N_FEATURES, candidate_features, context_features
+from mechrec.vision._features import (
+    N_FEATURES,
+    N_GROUND_FEATURES,
+    candidate_features,
+    context_features,
+    ground_features,
+)
 from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, typical_radius, verify
 
 TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
@@ -70,9 +76,9 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
     xy, s, r, ground_at = _first_stage(img.gray, model, settings.candidate_threshold)
     order = np.argsort(-s, kind="stable")[: settings.max_candidates]
     xy, s, r = xy[order], s[order], r[order]
-    empty = (np.zeros((0, N_FEATURES), np.float32), np.zeros(0, bool))
     if not len(xy) or not len(img.joints):
-        return empty, empty
+        return ((np.zeros((0, N_FEATURES), np.float32), np.zeros(0, bool)),
+                (np.zeros((0, N_GROUND_FEATURES), np.float32), np.zeros(0, bool)))
     context = context_features(s, ground_at(xy), r)
     r = np.full(len(r), typical_radius(s, r))  # described at the figure's pin size, as in verify()
     pos, feats = offsets_features(img.gray, xy, r, context, TRAIN_OFFSETS)
@@ -94,7 +100,7 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
     # ground samples: jittered centres of the labelled joints, with the ground score there
     gctx = context[owner].copy()
     gctx[:, 1] = ground_at(jit)
-    gfeats = candidate_features(img.gray, jit, r[owner], gctx)
+    gfeats = ground_features(img.gray, jit, r[owner], gctx)
     return (feats[take], pos_label[take]), (gfeats, np.repeat(img.ground, settings.jitter_samples))
 
 
@@ -131,7 +137,8 @@ def calibration_shift(images, model, verifier: Verifier, target_recall: float) -
     finite = scores[np.isfinite(scores)]
     if not len(finite):
         return 0.0
-    q = np.quantile(scores, 1.0 - target_recall)
+    with np.errstate(invalid="ignore"):  # more than 1 - target_recall missed: -inf - -inf in the interpolation
+        q = np.quantile(scores, 1.0 - target_recall)
     return -float(q if np.isfinite(q) else finite.min())
 
 

@@ -36,7 +36,7 @@ from functools import cached_property
 
 import numpy as np
 
-from mechrec.vision._features import N_CONTEXT, candidate_features, context_features
+from mechrec.vision._features import N_CONTEXT, candidate_features, context_features, ground_features
 
 
 def grid(half: int, step: float) -> np.ndarray:
@@ -235,5 +235,5 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.nd
     kept = merge(xy, score, radius, verifier.merge_radii)
     xy, score, radius, context = xy[kept], score[kept], radius[kept], context[kept].copy()
     context[:, 1] = ground_at(xy)
-    ground = verifier.ground.decision_function(candidate_features(gray, xy, radius, context))
+    ground = verifier.ground.decision_function(ground_features(gray, xy, radius, context))
     return xy, score, ground, radius

@@ -21,8 +21,8 @@ def configure(p):
     p.add_argument("--runs", type=positive, default=100, metavar="R", help="recognizer runs per test image (100)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
     p.add_argument("--model", default=None, metavar="MODEL.npz", help="use this detector instead of training one")
-    p.add_argument("--degraded", type=int, default=0, metavar="K",
-                   help="when training: also on K degraded copies of each image (as mechrec train --degraded)")
+    p.add_argument("--degraded", type=int, default=1, metavar="K",
+                   help="when training: also on K degraded copies of each image (default 1, as mechrec train)")
     p.add_argument("--out", default="vision-study", metavar="DIR", help="output directory (default ./vision-study)")
     add_runner_arguments(p, batch_size=10)
 
@@ -36,6 +36,8 @@ def run(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a directory", path=out)
+    if args.degraded < 0:
+        raise InputError(f"--degraded must be at least 0, got {args.degraded}")
     if not Path(args.data).is_dir():
         raise InputError("no such dataset folder", path=args.data)
     info = run_vision(args.data, args.split, out, runs=args.runs, seed=args.seed, held_out=args.held_out,
