@@ -194,13 +194,16 @@ def table3(frame) -> dict[str, str]:
 
 def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: str) -> str:
     """Table 3 beside the paper's values, then per-image results and diagnosis."""
+    from mechrec.recognition._pipeline import RecognitionSettings
+
     ours = table3(frame)
     n_img = frame["image"].nunique()
     runs = int(frame.groupby("image").size().max()) if len(frame) else 0
     lines = [f"# {title}", "",
              f"{n_img} test images × {runs} runs; detector: {trained}.", "",
              "A missed joint counts a true joint with no detection kept for the optimizer (the detector's "
-             "maxima after the calibrated-probability filter and the 12-joint cap).", "",
+             f"maxima after the calibrated-probability filter and the {RecognitionSettings().max_joints}-joint "
+             "cap, within the match tolerance).", "",
              "| measure | mechrec | paper (Table 3) |", "|---|---|---|"]
     lines += [f"| {k} | {ours[k]} | {PAPER_TABLE3[k]} |" for k in PAPER_TABLE3]
     lines += ["", "## Per image", "",

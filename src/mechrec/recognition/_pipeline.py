@@ -47,8 +47,13 @@ from mechrec.vision._links import JOINT_CALIBRATION, select_detections
 class RecognitionSettings:
     """Settings of the pipeline beyond the detector model and NSGA-II's Table 1."""
 
-    max_joints: int = 12
-    """Keep at most this many detections, most probable first."""
+    max_joints: int = 14
+    """Keep at most this many detections, most probable first. 14 since detections of
+    another figure's fragment answer only for themselves in the ranking
+    (:func:`mechrec.recognition._ranking.detection_groups`): an eight-bar's ten joints
+    beside a fragment's four then all reach the optimizer. Held-out-scan split, 5 runs
+    an image: success / top-1 / top-5 76.9 / 63.8 / 76.9 % at 12, 80.8 / 65.4 / 80.0 %
+    at 14; the ``mech130`` test split 74.7 / 74.7 / 74.7 % at both."""
     detection_floor: float = -3.0
     """Detections of a two-stage model scoring above this are candidates (the
     paper keeps maxima above 0). The calibrated probability and ``max_joints``

@@ -204,11 +204,14 @@ class LinkModel:
         return cls(Trees.from_arrays(z, "link"))
 
 
-JOINT_CALIBRATION = (0.309, 6.517, -5.356)
+JOINT_CALIBRATION = (0.217, 5.612, -3.250)
 """Platt scaling of a two-stage detection into the probability that it is a joint:
 ``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by logistic
 regression on the shipped detector's detections (both stages, strength above -3) of
-the 115 training images of ``mech130`` (AUC 0.987; the strength alone 0.986)."""
+the 115 training images of ``mech130`` (AUC 0.976; the strength alone 0.976). Refitted
+with each shipped model: the previous model's (0.309, 6.517, -5.356) read the
+present model's lower strengths as false joints (``mech130`` test split, 5 runs an
+image: success / top-1 69.3 / 66.7 % with it, 74.7 / 74.7 % refitted)."""
 
 
 def joint_probability(strength: np.ndarray, *, calibration=JOINT_CALIBRATION) -> np.ndarray:
