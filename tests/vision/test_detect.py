@@ -64,3 +64,19 @@ def test_large_images_are_shrunk_but_reported_in_input_pixels(drawn_set, make_fo
     det = detect(big, small)
     m = greedy_match(det.xy, det.strength, truth.joints * 2 + 0.5, 2 * tolerance(truth.joints))
     assert (m >= 0).sum() >= 3
+
+
+def test_recognition_never_imports_scikit_learn():
+    # scikit-learn (and the pandas and scipy.stats it pulls in) cost a second of every
+    # command's start-up; only training needs it
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "four-bar.png"
+    code = ("import sys\nfrom mechrec.recognition import recognize_image\nimport mechrec.vision as v\n"
+            f"recognize_image({str(example)!r}, rng=0)\n"
+            "assert 'sklearn' not in sys.modules, 'sklearn imported'\n"
+            "assert v.HOGLinearSVM.__name__ == 'HOGLinearSVM' and 'sklearn' in sys.modules\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr

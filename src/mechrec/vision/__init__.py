@@ -4,7 +4,6 @@ mean-shift maxima, ground-pivot strengths, training and the shipped model."""
 from mechrec.vision._connections import ConnectionSettings, connection_strengths, geodesic_times, line_coverage
 from mechrec.vision._dense import Level, pyramid_scales, resample, score_level, score_map
 from mechrec.vision._detect import HeatMap, JointDetections, combine, detect, mean_shift_maxima, pyramid
-from mechrec.vision._estimator import HOGLinearSVM
 from mechrec.vision._hog import HOGParams, crop, hog_map, patch_features, window_features
 from mechrec.vision._image import MIN_SIDE, ink_gray, load_image, load_image_scaled, paper_normalize, rescale
 from mechrec.vision._model import MODEL_FORMAT, DetectorConfig, DetectorModel, default_model, default_model_path
@@ -61,3 +60,13 @@ __all__ = [
     "train",
     "window_features",
 ]
+
+
+def __getattr__(name):
+    # HOGLinearSVM is a scikit-learn estimator; importing scikit-learn costs about
+    # 0.6 s of every command's start-up, and detection never needs it.
+    if name == "HOGLinearSVM":
+        from mechrec.vision._estimator import HOGLinearSVM
+
+        return HOGLinearSVM
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

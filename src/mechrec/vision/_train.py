@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mechrec.vision._estimator import HOGLinearSVM
 from mechrec.vision._hog import crop, patch_features
 from mechrec.vision._image import rescale
 from mechrec.vision._model import DetectorConfig, DetectorModel
@@ -264,6 +263,8 @@ def best_threshold(scores: np.ndarray, labels: np.ndarray) -> float:
 def fit_model(joint_set: WindowSet, ground_set: WindowSet, cfg: DetectorConfig, settings: TrainSettings,
               seed: int, info: dict | None = None) -> DetectorModel:
     """Fit both SVMs and package them as a model."""
+    from mechrec.vision._estimator import HOGLinearSVM  # scikit-learn: training only
+
     tensors = {}
     for name, ws, win in (("joint", joint_set, cfg.window), ("ground", ground_set, cfg.ground_window)):
         X, y = ws.arrays()
