@@ -63,15 +63,21 @@ def test_distinct_rows_are_exact_even_on_a_hash_collision():
     assert inverse[0] != inverse[1]
 
 
+def _random_problem(n, rng, ground=None):
+    """Random strengths for ``n`` detections at random positions; pairs closer than 60 px are close."""
+    rows, cols = np.triu_indices(n, 1)
+    pos = rng.uniform(0, 400, size=(n, 2))
+    close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
+    return Problem(rng.random(n), rng.random(len(rows)), close, ground=ground)
+
+
 def test_constraint_memo_matches_direct_constraints():
     from mechrec.evolve import masked_edges
 
     rng = np.random.default_rng(3)
     n = 7
-    rows, cols = np.triu_indices(n, 1)
-    pos = rng.uniform(0, 400, size=(n, 2))
-    close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
-    problem = Problem(rng.random(n), rng.random(len(rows)), close)
+    rows, _ = np.triu_indices(n, 1)
+    problem = _random_problem(n, rng)
     memo = ConstraintMemo(problem)
     pops = []
     for _ in range(3):
@@ -90,12 +96,8 @@ def test_carried_constraints_are_those_of_the_survivors():
     """Survivors carry their constraints; offspring copies of them are not recomputed, yet all are exact."""
     from mechrec.evolve import NSGA2Settings, nsga2
 
-    rng = np.random.default_rng(3)
     n = 7
-    rows, cols = np.triu_indices(n, 1)
-    pos = rng.uniform(0, 400, size=(n, 2))
-    close = np.hypot(*(pos[rows] - pos[cols]).T) < 60
-    problem = Problem(rng.random(n), rng.random(len(rows)), close, ground=np.arange(n) == 2)
+    problem = _random_problem(n, np.random.default_rng(3), ground=np.arange(n) == 2)
     for generations in (0, 1, 6):
         result = nsga2(problem, settings=NSGA2Settings(population_factor=30, generations=generations), rng=1)
         assert np.array_equal(result.satisfied, constraints(result.population, problem))

@@ -110,7 +110,7 @@ def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 
     if components is not None:
         extra = component_restrictions(pop[sat.all(axis=1)], components)
         if len(extra):
-            pop = np.concatenate([canonical(pop, problem.n), extra])
+            pop = np.concatenate([pop, extra])  # rank_feasible canonicalises every row
             sat = np.concatenate([sat, constraints(extra, problem)])
     return rank_feasible(pop, problem, satisfied=sat)
 

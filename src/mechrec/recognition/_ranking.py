@@ -87,13 +87,12 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     log-odds are over-confident on kinds of drawing it was not trained on).
     """
     q = np.clip(np.asarray(joint_probability, float), 0.0, 1.0)
-    lq = _logit(q)
-    lp = _logit(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]))
+    pt = np.clip(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]), _EPS, 1 - _EPS)
+    lq, lp = _logit(q), _logit(pt)
     lg = None if ground_strength is None else ground_weight * np.clip(np.asarray(ground_strength, float),
                                                                        -ground_clip, ground_clip)
     # Baseline of each group of detections: every joint false, every pair apart.
     comp = detection_groups(connection_strength)
-    pt = np.clip(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]), _EPS, 1 - _EPS)
     l0 = np.log1p(-np.clip(q, _EPS, 1 - _EPS))
     out = np.empty(len(candidates))
     for k, cand in enumerate(candidates):
