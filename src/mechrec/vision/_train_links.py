@@ -35,6 +35,12 @@ class LinkSettings:
     min_probability: float = 0.08
     """Detections kept as context (lightened patches, joints in the way): those at
     least this probable, as recognition kept them when the shipped model was trained."""
+    calibration: tuple[float, float, float] = (0.309, 6.517, -5.356)
+    """The joint calibration that makes those probabilities (which also lighten the
+    other joints' patches): the one in force when the shipped model's classifier was
+    trained. :data:`mechrec.vision._links.JOINT_CALIBRATION` was refitted to that model
+    afterwards; training with it changes every image's pair features, so the shipped
+    model would no longer be what the documented command trains."""
 
 
 def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_detections: bool = False):
@@ -47,7 +53,8 @@ def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_d
     from mechrec.vision._evaluate import greedy_match, tolerance
 
     det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0)
-    keep, prob = select_detections(det.strength, min_probability=settings.min_probability)
+    keep, prob = select_detections(det.strength, calibration=settings.calibration,
+                                   min_probability=settings.min_probability)
     xy, radius = det.xy[keep], det.radius[keep]
     match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
     true = np.nonzero(match >= 0)[0]
