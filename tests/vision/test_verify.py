@@ -119,5 +119,58 @@ def test_verifier_training_is_deterministic_and_needs_both_classes(drawn_set):
     b = train_verifier(images, model, s, rng=3)
     np.testing.assert_array_equal(a.joint.threshold, b.joint.threshold)
     np.testing.assert_array_equal(a.ground.value, b.ground.value)
+    assert a.calibration is None  # no calibration images: the model falls back to the constant
+    c = train_verifier(images, model, dataclasses.replace(s, calibration_fraction=0.5), rng=3)
+    assert c.calibration is not None and c.calibration[0] > 0  # fitted on the images the trees did not see
     with pytest.raises(ValueError, match="one class"):
         train_verifier([dataclasses.replace(im, ground=np.zeros_like(im.ground)) for im in images], model, s, rng=3)
+
+
+def test_calibration_is_fitted_from_the_calibration_runs_and_orders_true_above_false():
+    from mechrec.vision._links import joint_probability
+    from mechrec.vision._train_verifier import calibration_shift, fit_calibration
+
+    rng = np.random.default_rng(0)
+    runs = []
+    for _ in range(30):  # 4 joints, each found (scores ~ 2), and 6 false detections (scores ~ -1)
+        vs = np.concatenate([rng.normal(2.0, 1.0, 4), rng.normal(-1.0, 1.0, 6)])
+        runs.append((vs, np.array([0, 1, 2, 3, -1, -1, -1, -1, -1, -1]), 4))
+    shift = calibration_shift(runs, 0.9)
+    best = np.concatenate([r[0][:4] for r in runs])
+    assert np.mean(best + shift >= 0) == pytest.approx(0.9, abs=0.02)
+    cal = fit_calibration(runs, shift, -3.0)
+    assert cal is not None and cal[0] + cal[1] > 0  # probability rises with the score
+    p = joint_probability(np.array([3.0, 2.0, -1.0]) + shift, calibration=cal)
+    assert p[0] > p[1] > 0.5 > p[2]
+    # the fitted probabilities are calibrated on the runs: mean probability ~ fraction true
+    allp = np.concatenate([joint_probability(vs + shift, calibration=cal) for vs, _, _ in runs])
+    assert allp.mean() == pytest.approx(0.4, abs=0.05)
+    # one class, or too few detections: no calibration (the model falls back to the constant)
+    assert fit_calibration([(r[0][:4], r[1][:4], 4) for r in runs], shift, -3.0) is None
+    assert fit_calibration(runs[:1], shift, -3.0) is None
+
+
+def test_a_models_calibration_survives_a_round_trip_and_older_models_fall_back(tmp_path):
+    from mechrec.vision._links import JOINT_CALIBRATION
+
+    model = default_model()
+    old = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, calibration=None))
+    assert old.joint_calibration == JOINT_CALIBRATION
+    assert DetectorModel.load(old.save(tmp_path / "old.npz")).joint_calibration == JOINT_CALIBRATION
+    own = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, calibration=(0.5, 4.0, -2.0)))
+    assert DetectorModel.load(own.save(tmp_path / "own.npz")).joint_calibration == (0.5, 4.0, -2.0)
+    assert dataclasses.replace(model, verifier=None).joint_calibration == JOINT_CALIBRATION
+
+
+def test_detect_on_a_stretched_gray_does_not_stretch_it_again(drawer):
+    from mechrec.vision._image import paper_normalize
+
+    pins, _ = _pin_image(drawer)
+    faint = 0.78 + 0.17 * pins  # a faint page: ink 0.78, paper 0.95
+    gray = paper_normalize(faint)
+    assert not np.allclose(paper_normalize(gray), gray)  # stretching is not idempotent here
+    a = detect(faint, min_strength=-3.0)
+    assert len(a) >= 3
+    b = detect(gray, min_strength=-3.0, normalized=True)
+    np.testing.assert_array_equal(a.xy, b.xy)
+    np.testing.assert_array_equal(a.strength, b.strength)

@@ -40,7 +40,7 @@ from mechrec.model import (
     scaled_d_min,
 )
 from mechrec.recognition._ranking import rerank
-from mechrec.vision._links import JOINT_CALIBRATION, select_detections
+from mechrec.vision._links import select_detections
 
 
 @dataclass(frozen=True)
@@ -61,9 +61,9 @@ class RecognitionSettings:
     every joint of 99 % of the images is then among the detections (97 % at 0),
     and on a style family held out of training 92 % (81 % at 0). A first-stage-only
     model keeps the paper's 0."""
-    joint_calibration: tuple[float, float, float] = JOINT_CALIBRATION
-    """Platt scaling of a detection into the probability that it is a joint
-    (:data:`mechrec.vision._links.JOINT_CALIBRATION`)."""
+    joint_calibration: tuple[float, float, float] | None = None
+    """Platt scaling of a detection into the probability that it is a joint; None:
+    the model's own (``DetectorModel.joint_calibration``, fitted when it was trained)."""
     min_probability: float = 0.04
     """Detections less probable than this are dropped before the optimizer. With the
     connection classifier, 5 runs an image, success / top-1 / top-5 on the ``mech130``
@@ -141,7 +141,8 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     model = model or default_model()
     floor = settings.detection_floor if model.verifier is not None else 0.0
     det = detect(image, model, min_strength=floor)
-    keep, probability = select_detections(det.strength, calibration=settings.joint_calibration,
+    calibration = settings.joint_calibration or model.joint_calibration
+    keep, probability = select_detections(det.strength, calibration=calibration,
                                           max_joints=settings.max_joints, min_probability=settings.min_probability)
     xy, strength = det.xy[keep], det.strength[keep]
     gstrength, radius = det.ground_strength[keep], det.radius[keep]

@@ -220,7 +220,7 @@ def first_stage(gray: np.ndarray, model: DetectorModel, min_strength: float):
 
 
 def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strength: float = 0.0,
-           return_heat: bool = False, second_stage: bool = True):
+           return_heat: bool = False, second_stage: bool = True, normalized: bool = False):
     """Find the joints of a linkage image.
 
     Parameters
@@ -237,6 +237,10 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         Verify and re-centre the candidates with the model's second stage
         (:mod:`mechrec.vision._verify`), when it has one; the strengths are then
         the second stage's.
+    normalized : bool
+        ``image`` is already the stretched ink gray of :func:`paper_normalize`
+        (as a :class:`TrainingImage`'s ``gray``): it is not stretched again, which
+        on faint pages would not be the identity.
 
     Returns
     -------
@@ -246,7 +250,7 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
     """
     model = default_model() if model is None else model
     cfg = model.config
-    gray = paper_normalize(ink_gray(image))
+    gray = image if normalized else paper_normalize(ink_gray(image))
     shrink = min(1.0, cfg.max_side / max(gray.shape))
     work = rescale(gray, shrink) if shrink < 1 else gray
     verifier = model.verifier if second_stage else None

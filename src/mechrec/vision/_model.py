@@ -94,6 +94,18 @@ class DetectorModel:
     verifier: Any = field(default=None, compare=False)  # mechrec.vision._verify.Verifier or None
     links: Any = field(default=None, compare=False)  # mechrec.vision._links.LinkModel or None
 
+    @property
+    def joint_calibration(self) -> tuple[float, float, float]:
+        """Platt scaling of this model's strengths into joint probabilities: the one
+        fitted when its second stage was trained, else
+        :data:`mechrec.vision._links.JOINT_CALIBRATION`."""
+        cal = getattr(self.verifier, "calibration", None)
+        if cal is not None:
+            return cal
+        from mechrec.vision._links import JOINT_CALIBRATION
+
+        return JOINT_CALIBRATION
+
     def windows(self) -> dict[str, tuple[np.ndarray, float]]:
         return {"joint": (self.joint_weights, self.joint_bias), "ground": (self.ground_weights, self.ground_bias)}
 

@@ -32,15 +32,15 @@ class LinkSettings:
     detection_floor: float = -3.0
     """Detections of a two-stage model scoring above this are candidates, as in
     recognition (a first-stage-only model keeps the paper's 0)."""
-    min_probability: float = 0.08
-    """Detections kept as context (lightened patches, joints in the way): those at
-    least this probable, as recognition kept them when the shipped model was trained."""
-    calibration: tuple[float, float, float] = (0.309, 6.517, -5.356)
+    min_probability: float = 0.04
+    max_joints: int = 14
+    """Detections kept as context (lightened patches, joints in the way): the
+    ``max_joints`` most probable of those at least ``min_probability`` probable, as
+    recognition keeps them (``RecognitionSettings``)."""
+    calibration: tuple[float, float, float] | None = None
     """The joint calibration that makes those probabilities (which also lighten the
-    other joints' patches): the one in force when the shipped model's classifier was
-    trained. :data:`mechrec.vision._links.JOINT_CALIBRATION` was refitted to that model
-    afterwards; training with it changes every image's pair features, so the shipped
-    model would no longer be what the documented command trains."""
+    other joints' patches); None: the detector's own (``DetectorModel.joint_calibration``),
+    as recognition uses it."""
 
 
 def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_detections: bool = False):
@@ -52,9 +52,10 @@ def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_d
     from mechrec.vision._detect import detect
     from mechrec.vision._evaluate import greedy_match, tolerance
 
-    det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0)
-    keep, prob = select_detections(det.strength, calibration=settings.calibration,
-                                   min_probability=settings.min_probability)
+    det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0,
+                 normalized=True)
+    keep, prob = select_detections(det.strength, calibration=settings.calibration or model.joint_calibration,
+                                   max_joints=settings.max_joints, min_probability=settings.min_probability)
     xy, radius = det.xy[keep], det.radius[keep]
     match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
     true = np.nonzero(match >= 0)[0]

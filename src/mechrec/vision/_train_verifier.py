@@ -9,8 +9,11 @@ distractor a negative, the ones between are left out (they are neither a centre
 nor clearly off it). A random ``negative_fraction`` of the negatives is kept.
 
 The joint trees are fitted on a random ``1 - calibration_fraction`` of the
-images; on the rest the whole second stage runs and the score shift is chosen so
-that ``target_recall`` of their joints get a matched detection scoring above zero.
+images; on the rest the whole second stage runs, the score shift is chosen so
+that ``target_recall`` of their joints get a matched detection scoring above zero,
+and the Platt scaling of the shifted scores into joint probabilities is fitted
+(:func:`fit_calibration`): each model carries its own, since a retrained model's
+scores are on a different scale.
 The ground trees are fitted on jittered positions of the labelled joints of all
 training images.
 """
@@ -47,6 +50,9 @@ class VerifierSettings:
     jitter_samples: int = 4
     calibration_fraction: float = 0.2
     target_recall: float = 0.99
+    calibration_floor: float = -3.0
+    """The joint probabilities are fitted on the calibration images' detections
+    scoring at least this (recognition's ``detection_floor``)."""
     max_iter: int = 200
     max_leaf_nodes: int = 31
     max_depth: int = 8
@@ -121,16 +127,27 @@ def fit_trees(X, y, settings, seed: int) -> Trees:
     return Trees.from_sklearn(clf.fit(X, y))
 
 
-def calibration_shift(images, model, verifier: Verifier, target_recall: float) -> float:
-    """Score shift that puts ``target_recall`` of the images' joints above zero."""
+def calibration_runs(images, model, verifier: Verifier) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """The second stage run on each image: ``(scores, match, n_joints)``.
+
+    ``scores`` are the verified detections' unshifted scores, ``match`` each one's
+    annotated joint (or -1) by the success metric's greedy matching.
+    """
     from mechrec.vision._evaluate import greedy_match, tolerance
 
-    best = []
+    runs = []
     for img in images:  # loop over images
         xy, s, r, ground_at = _first_stage(img.gray, model, verifier.candidate_threshold)
         vxy, vs, _, _ = verify(img.gray, xy, s, r, verifier, ground_at)
-        match = greedy_match(vxy, vs, img.joints, tolerance(img.joints))
-        got = np.full(len(img.joints), -np.inf)
+        runs.append((vs, greedy_match(vxy, vs, img.joints, tolerance(img.joints)), len(img.joints)))
+    return runs
+
+
+def calibration_shift(runs, target_recall: float) -> float:
+    """Score shift that puts ``target_recall`` of the runs' joints above zero."""
+    best = []
+    for vs, match, n in runs:
+        got = np.full(n, -np.inf)
         got[match[match >= 0]] = vs[match >= 0]
         best.append(got)
     scores = np.concatenate(best) if best else np.zeros(0)
@@ -140,6 +157,35 @@ def calibration_shift(images, model, verifier: Verifier, target_recall: float) -
     with np.errstate(invalid="ignore"):  # more than 1 - target_recall missed: -inf - -inf in the interpolation
         q = np.quantile(scores, 1.0 - target_recall)
     return -float(q if np.isfinite(q) else finite.min())
+
+
+def fit_calibration(runs, shift: float, floor: float) -> tuple[float, float, float] | None:
+    """Platt scaling ``(a, b, c)`` of :func:`mechrec.vision._links.joint_probability`.
+
+    Logistic regression of "matched to a joint" on each detection's shifted score
+    and its ratio to the strongest of its image, over the detections scoring at
+    least ``floor`` (those recognition considers). None when the runs give fewer
+    than 20 detections or only one class.
+    """
+    from sklearn.linear_model import LogisticRegression
+
+    X, y = [], []
+    for vs, match, _ in runs:
+        s = vs + shift
+        ok = s >= floor
+        if not ok.any():
+            continue
+        s = s[ok]
+        X.append(np.stack([s, s / max(float(s.max()), 1e-9)], 1))
+        y.append(match[ok] >= 0)
+    if not X:
+        return None
+    X, y = np.concatenate(X), np.concatenate(y)
+    if len(y) < 20 or y.all() or not y.any():
+        return None
+    lr = LogisticRegression(C=10.0).fit(X, y)
+    a, b = (float(v) for v in lr.coef_[0])
+    return a, b, float(lr.intercept_[0])
 
 
 def train_verifier(images, model, settings: VerifierSettings | None = None, *, rng=None,
@@ -181,6 +227,9 @@ def train_verifier(images, model, settings: VerifierSettings | None = None, *, r
     joint, ground = fit_trees(X, y, settings, seed), fit_trees(Xg, yg, settings, seed)
     verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold)
     cal = [images[i] for i in sorted(cal_idx)]
-    shift = calibration_shift(tqdm(cal, desc="second stage: calibrating", disable=not progress, unit="img"),
-                              model, verifier, settings.target_recall) if cal else 0.0
-    return Verifier(joint, ground, shift, settings.max_candidates, settings.candidate_threshold)
+    runs = calibration_runs(tqdm(cal, desc="second stage: calibrating", disable=not progress, unit="img"),
+                            model, verifier)
+    shift = calibration_shift(runs, settings.target_recall) if cal else 0.0
+    calibration = fit_calibration(runs, shift, settings.calibration_floor)
+    return Verifier(joint, ground, shift, settings.max_candidates, settings.candidate_threshold,
+                    calibration=calibration)

@@ -133,18 +133,28 @@ class Verifier:
     max_candidates: int = 60
     candidate_threshold: float = -0.3
     merge_radii: float = 1.5
+    calibration: tuple[float, float, float] | None = None
+    """Platt scaling ``(a, b, c)`` of the shifted scores into joint probabilities
+    (:func:`mechrec.vision._links.joint_probability`), fitted with the shift on the
+    training images the joint trees did not see; None in models trained before it."""
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         out = {**self.joint.to_arrays("verifier_joint"), **self.ground.to_arrays("verifier_ground")}
         out["verifier_settings"] = np.array([self.shift, self.max_candidates, self.candidate_threshold,
                                              self.merge_radii], np.float64)
+        if self.calibration is not None:
+            out["verifier_calibration"] = np.array(self.calibration, np.float64)
         return out
 
     @classmethod
     def from_arrays(cls, z) -> Verifier:
         shift, max_c, thr, merge = (float(v) for v in z["verifier_settings"])
+        cal = None
+        if "verifier_calibration" in z.files:
+            a, b, c = (float(v) for v in z["verifier_calibration"])
+            cal = (a, b, c)
         return cls(Trees.from_arrays(z, "verifier_joint"), Trees.from_arrays(z, "verifier_ground"), shift,
-                   int(max_c), thr, merge)
+                   int(max_c), thr, merge, cal)
 
 
 def typical_radius(strength: np.ndarray, radius: np.ndarray) -> float:

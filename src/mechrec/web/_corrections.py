@@ -155,12 +155,13 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     default_r = float(np.median(known)) if known else max(4.0, 0.01 * max(w, h))
     radius = np.array([j.radius if j.radius is not None and j.radius > 0 else default_r for j in joints])
     raw = np.array([j.strength if j.strength is not None else 1.0 for j in joints], float)
-    links = (model or default_model()).links
+    model = model or default_model()
+    links = model.links
     light = raw
     if links is not None:  # the classifier lightens by joint probability; hand-placed joints are certain
         measured = np.array([j.strength is not None for j in joints], bool)
         light = np.ones(len(joints))
-        light[measured] = joint_probability(raw[measured])
+        light[measured] = joint_probability(raw[measured], calibration=model.joint_calibration)
     conn = connection_matrix(ink_gray(image), xy, light, radius, links=links)
     strength, conn, ground = corrected_inputs(joints, edges, conn)
     t1 = time.perf_counter()
