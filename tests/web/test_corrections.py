@@ -97,3 +97,22 @@ def test_reoptimize_measures_connections_with_the_models_classifier():
     for rec in (learned, paper):
         best = rec.candidates[0]
         assert {tuple(sorted(best.detection_indices[i] for i in e)) for e in best.edges} == truth
+
+
+def test_reoptimize_without_corrections_gives_recognitions_answer():
+    from mechrec.recognition import recognize_array
+    from mechrec.vision import load_image
+    from mechrec.web._examples import EXAMPLES_DIR
+
+    image = load_image(EXAMPLES_DIR / "four-bar.png")
+    rec = recognize_array(image, rng=0)
+    det = rec.detections
+    radius = rec.extra["detection_radius"]
+    data = {"joints": [{"x": float(x), "y": float(y), "strength": float(s), "ground_strength": float(g),
+                        "radius": r} for (x, y), s, g, r in zip(det.xy, det.strength, det.ground_strength, radius,
+                                                               strict=True)], "edges": []}
+    again = reoptimize(image, data, rng=0)
+    a, b = rec.candidates[0], again.candidates[0]
+    assert a.detection_indices == b.detection_indices and a.edges == b.edges
+    assert a.mechanism.ground_mask().tolist() == b.mechanism.ground_mask().tolist()
+    assert "score" in b.extra  # ranked by the likelihood, as recognition ranks

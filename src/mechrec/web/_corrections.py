@@ -2,7 +2,8 @@
 
 The page lets the user drag a joint, add or delete one, switch an edge on or off
 and set a ground flag. :func:`reoptimize` turns those corrections into inputs of
-:func:`mechrec.evolve.recognize` and runs it again:
+:func:`mechrec.evolve.recognize` and runs it again, seeded, grouped and ranked as
+recognition is (:func:`mechrec.recognition._pipeline.optimize`):
 
 * the working joints are the detections the user kept (at their possibly dragged
   positions) plus the joints the user added; deleted detections are gone;
@@ -13,7 +14,11 @@ and set a ground flag. :func:`reoptimize` turns those corrections into inputs of
   (dragged joints change them), by the model's connection classifier as in
   recognition (the paper's geodesic strength for a model without one); an edge
   forced on is set to 1, one forced off to 0;
-* ground flags set by the user replace the detector's.
+* ground flags set by the user replace the detector's (confident, as recognition
+  reads it, past ``RecognitionSettings.ground_threshold``), for the optimizer and
+  in the ranking's ground evidence;
+* the ranking reads a detection's joint probability through the model's
+  calibration, and a joint the user touched or added as certain.
 
 Strengths only bias NSGA-II, so each resulting candidate is then checked against
 the corrections (kept joints active, forced edges present or absent): candidates
@@ -29,6 +34,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mechrec.errors import InputError
+
+_CERTAIN = 10.0
+"""Ground log-odds the ranking reads for a flag the user set (past its clip)."""
 
 
 @dataclass(frozen=True)
@@ -137,8 +145,8 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     Recognition
         Its detections are the working joints; candidates respecting the corrections first.
     """
-    from mechrec.evolve import recognize
-    from mechrec.model import Detections, Recognition, scaled_d_min
+    from mechrec.model import Detections, Recognition
+    from mechrec.recognition._pipeline import Prepared, RecognitionSettings, optimize
     from mechrec.vision import default_model, ink_gray
     from mechrec.vision._links import connection_matrix, joint_probability
 
@@ -157,16 +165,23 @@ def reoptimize(image: np.ndarray, data: dict, *, name=None, rng=None, top: int =
     raw = np.array([j.strength if j.strength is not None else 1.0 for j in joints], float)
     model = model or default_model()
     links = model.links
-    light = raw
-    if links is not None:  # the classifier lightens by joint probability; hand-placed joints are certain
-        measured = np.array([j.strength is not None for j in joints], bool)
-        light = np.ones(len(joints))
-        light[measured] = joint_probability(raw[measured], calibration=model.joint_calibration)
+    # probability that each working joint is a joint: the model's calibration of its
+    # strength, and certain for a joint the user placed or touched
+    measured = np.array([j.strength is not None for j in joints], bool)
+    probability = np.ones(len(joints))
+    probability[measured] = joint_probability(raw[measured], calibration=model.joint_calibration)
+    probability[[j.keep for j in joints]] = 1.0
+    light = probability if links is not None else raw  # the classifier lightens by joint probability
     conn = connection_matrix(ink_gray(image), xy, light, radius, links=links)
-    strength, conn, ground = corrected_inputs(joints, edges, conn)
+    settings = RecognitionSettings(top=None)
+    strength, conn, ground = corrected_inputs(joints, edges, conn, ground_threshold=settings.ground_threshold)
+    # the ranking's ground evidence: the detector's, overruled where the user set the flag
+    gsr = np.array([(_CERTAIN if j.ground else -_CERTAIN) if j.ground is not None else (j.ground_strength or 0.0)
+                    for j in joints], float)
     t1 = time.perf_counter()
     tell("optimize")
-    cands = recognize(strength, conn, xy, d_min=scaled_d_min(w, h), ground=ground, rng=rng)
+    prep = Prepared(int(w), int(h), xy, strength, gsr, radius, conn, probability, ground, {})
+    cands = optimize(prep, settings=settings, rng=rng)
     ok = [respects(c, joints, edges) for c in cands]
     order = sorted(range(len(cands)), key=lambda k: not ok[k])[:top]
     cands = [replace(cands[k], rank=r, extra={**cands[k].extra, "respects_corrections": ok[k]})
