@@ -85,3 +85,29 @@ def test_detections_with_no_plausible_link_to_a_candidate_do_not_count_for_or_ag
     assert detection_groups(conn).tolist() == [0] * 7
     (s_linked,) = likelihood_scores([four_bar], q, conn)
     assert s_linked < s_alone - 3 * np.log(1 / 0.1)
+
+
+def test_a_candidate_with_two_bodies_on_top_of_each_other_ranks_after_one_without():
+    from mechrec.recognition._ranking import OVERLAP_DEGREES, min_body_angle
+
+    # detection 4 is a point marked on the link 2-3 (a coupler point): a body 3-4 would lie along 2-3
+    xy = np.vstack([XY[:4], [[94.0, 42.0]]])
+    q, conn = np.full(5, 0.9), np.full((5, 5), 0.01)
+    for i, j in [(0, 1), (1, 2), (2, 3), (3, 4), (2, 4), (1, 4)]:
+        conn[i, j] = conn[j, i] = 0.99
+
+    def cand(edges, used):
+        joints = [Joint(*xy[d], ground=d in (0, 3)) for d in used]
+        local = {d: k for k, d in enumerate(used)}
+        mech = Mechanism.from_edges(joints, [(local[i], local[j]) for i, j in edges])
+        return Candidate(mech, 0, tuple((local[i], local[j]) for i, j in edges), kutzbach(mech), True, {},
+                         tuple(used))
+
+    four_bar = cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    with_point = cand([(0, 1), (1, 2), (2, 3), (1, 4), (3, 4)], [0, 1, 2, 3, 4])  # a dyad 1-4-3 along 2-3
+    assert kutzbach(with_point.mechanism) == 1 and not instantaneous_analysis(with_point.mechanism).immobile_bodies
+    assert min_body_angle(with_point.mechanism) < OVERLAP_DEGREES < min_body_angle(four_bar.mechanism)
+    s = likelihood_scores([four_bar, with_point], q, conn)
+    assert s[1] > s[0]  # the point explains more evidence ...
+    assert rerank([with_point, four_bar], q, conn)[0].detection_indices == (0, 1, 2, 3)  # ... but cannot be drawn
+    assert min_body_angle(Mechanism.from_edges([Joint(0, 0), Joint(1, 0)], [(0, 1)])) == 180.0

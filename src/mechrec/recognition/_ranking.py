@@ -27,8 +27,14 @@ ground evidence at all, 43.1/49.2/53.1 % with flags at 4 and no ground term.) Ca
 which some body cannot move (an immobile dyad or truss hung on the frame beside a
 one-DOF part: Kutzbach's count still says 1, and the paper's constraints accept it)
 are ranked after every candidate whose bodies all move
-(:func:`mechrec.model.instantaneous_analysis`). The paper's order is kept as
-``ranking='paper'``.
+(:func:`mechrec.model.instantaneous_analysis`), and so are candidates with two
+bodies drawn on top of each other: two bodies that share a joint and leave it in
+the same direction, within ``OVERLAP_DEGREES`` (:func:`min_body_angle`). No
+drawing shows a linkage so (the links could not be told apart), and no annotated
+mechanism of ``mech130`` or of the shipped model's 300 training figures comes
+closer than 5.5 degrees; a hypothesis does it when it reads a point marked on a
+link (a coupler point, say) as a joint of a second body lying along the first.
+The paper's order is kept as ``ranking='paper'``.
 
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
@@ -53,6 +59,7 @@ from mechrec.model import instantaneous_analysis
 
 _EPS = 1e-3
 GROUP_THRESHOLD = 0.2
+OVERLAP_DEGREES = 3.0
 
 
 def _logit(p):
@@ -107,6 +114,27 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     return out
 
 
+def min_body_angle(mechanism) -> float:
+    """Smallest angle (degrees) at a joint between two of its bodies (180 when no joint has two).
+
+    For every joint and every two bodies holding it, the angle between the
+    directions from the joint to a joint of one body and to a joint of the other.
+    """
+    xy = np.asarray(mechanism.positions, float)
+    best = 180.0
+    for j in range(len(xy)):
+        bodies = [[k for k in b if k != j] for b in mechanism.bodies if j in b]
+        if len(bodies) < 2:
+            continue
+        d = [xy[b] - xy[j] for b in bodies]
+        u = [v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12) for v in d]
+        for a in range(len(u)):
+            for c in range(a + 1, len(u)):
+                cos = np.clip(u[a] @ u[c].T, -1.0, 1.0)
+                best = min(best, float(np.degrees(np.arccos(cos.max()))))
+    return best
+
+
 def rerank(candidates, joint_probability, connection_strength, ground_strength=None, *,
            ranking: str = "likelihood", limit=None):
     """Candidates in the chosen order, ranks renumbered from 1, at most ``limit``."""
@@ -117,8 +145,9 @@ def rerank(candidates, joint_probability, connection_strength, ground_strength=N
     cands = list(candidates)
     if ranking == "likelihood" and cands:
         scores = likelihood_scores(cands, joint_probability, connection_strength, ground_strength)
-        stuck = np.array([bool(instantaneous_analysis(c.mechanism).immobile_bodies) for c in cands])
-        order = np.lexsort((-scores, stuck))  # candidates whose every body moves first, then by score
+        stuck = np.array([bool(instantaneous_analysis(c.mechanism).immobile_bodies)
+                          or min_body_angle(c.mechanism) < OVERLAP_DEGREES for c in cands])
+        order = np.lexsort((-scores, stuck))  # drawable candidates whose every body moves first, then by score
         cands = [replace(cands[i], extra={**cands[i].extra, "score": float(scores[i])}) for i in order]
     cands = cands[:limit] if limit is not None else cands
     return [replace(c, rank=k) for k, c in enumerate(cands, start=1)]
