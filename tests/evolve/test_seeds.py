@@ -95,3 +95,25 @@ def test_recognize_with_groups_finds_the_mechanism_beside_a_linked_fragment():
     runs = [recognize(js, cs, pos, d_min=5, components=labels, rng=s) for s in range(3)]
     assert runs[0] == recognize(js, cs, pos, d_min=5, components=labels, rng=0)  # deterministic
     assert all(first_match([c.mechanism for c in cands], truth) is not None for cands in runs)
+
+
+def test_the_archive_brings_back_a_feasible_hypothesis_the_final_population_lost():
+    from mechrec.evolve._objectives import constraints
+    from mechrec.evolve._recognize import optimise
+
+    truth = atlas()["stephenson-ternary-ground"].mechanism(rng=0)
+    det = parameterized_detections(truth, MEDIUM, rng=0)
+    problem = Problem.from_detections(det.joint_strength, det.connection_strength, det.positions, d_min=5)
+    plain, _ = optimise(problem, rng=0)
+    seen = []
+    optimise(problem, rng=0, archive_scorer=lambda g: seen.append(g) or np.zeros(len(g)), archive_size=1)
+    seen = seen[0]
+    assert constraints(seen, problem).all()  # every genome the runs evaluated and found feasible
+    in_plain = (seen[:, None, :] == plain[None, :, :]).all(axis=2).any(axis=1)
+    assert in_plain.sum() == len(plain) and (~in_plain).sum() > len(plain)  # most were lost on the way
+    target = seen[np.flatnonzero(~in_plain)[0]]
+    got, _ = optimise(problem, rng=0, archive_scorer=lambda g: (g == target).all(axis=1).astype(float),
+                      archive_size=1)
+    assert len(got) == len(plain) + 1 and (got == target).all(axis=1).any()
+    assert all((got == g).all(axis=1).any() for g in plain)  # nothing the runs kept is dropped
+

@@ -111,3 +111,24 @@ def test_a_candidate_with_two_bodies_on_top_of_each_other_ranks_after_one_withou
     assert s[1] > s[0]  # the point explains more evidence ...
     assert rerank([with_point, four_bar], q, conn)[0].detection_indices == (0, 1, 2, 3)  # ... but cannot be drawn
     assert min_body_angle(Mechanism.from_edges([Joint(0, 0), Joint(1, 0)], [(0, 1)])) == 180.0
+
+
+def test_genome_scores_are_the_likelihood_without_its_ground_term():
+    from mechrec.experiments import DetectionParams, parameterized_detections
+    from mechrec.model import atlas, encode
+    from mechrec.recognition._pipeline import Prepared, RecognitionSettings, optimize
+    from mechrec.recognition._ranking import genome_scores
+
+
+    truth = atlas()["watt-binary-ground"].mechanism(rng=0)
+    det = parameterized_detections(truth, DetectionParams(0.9, -0.2, 0.1, 0.1, -0.4, 0.1, 0.1), rng=0)
+    n = len(det.positions)
+    q = np.clip(det.joint_strength, 0.05, 0.95)
+    prep = Prepared(800, 600, det.positions, det.joint_strength, np.zeros(n), np.full(n, 5.0),
+                    det.connection_strength, q, np.zeros(n, bool), {})
+    cands = optimize(prep, settings=RecognitionSettings(top=None), rng=0)
+    assert len(cands) > 3
+    genomes = np.array([encode(list(c.detection_indices), [(c.detection_indices[a], c.detection_indices[b])
+                                                            for a, b in c.edges], n) for c in cands])
+    np.testing.assert_allclose(genome_scores(genomes, q, det.connection_strength),
+                               likelihood_scores(cands, q, det.connection_strength), atol=1e-9)

@@ -23,7 +23,7 @@ operator, so the same seed gives the same run.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,6 +44,8 @@ class RunResult:
     population: np.ndarray
     satisfied: np.ndarray
     ranks: np.ndarray
+    memo: ConstraintMemo | None = field(default=None, repr=False, compare=False)
+    """Every distinct genome the run evaluated, with its constraints (:meth:`ConstraintMemo.feasible`)."""
 
 
 _MIX = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0xD6E8FEB86659FD93,
@@ -125,6 +127,15 @@ class ConstraintMemo:
                 self.chunks[-2:] = [(np.concatenate([k1, k2])[order], np.concatenate([w1, w2])[order],
                                      np.concatenate([v1, v2])[order])]
         return values
+
+    def feasible(self) -> np.ndarray:
+        """The distinct canonical genomes stored that satisfy every constraint, ``(K, L)`` bool."""
+        if not self.chunks:
+            return np.zeros((0, self.problem.length), dtype=bool)
+        words = np.concatenate([w for _, w, _ in self.chunks])
+        ok = np.concatenate([v for _, _, v in self.chunks]).all(axis=1)
+        bits = np.unpackbits(np.ascontiguousarray(words[ok]).view(np.uint8), axis=1)
+        return bits[:, : self.problem.length].astype(bool)
 
     def __call__(self, pop: np.ndarray) -> np.ndarray:
         """Constraints ``(P, 4)`` of any population (raw genomes)."""
@@ -287,4 +298,4 @@ def nsga2(problem: Problem, *, settings: NSGA2Settings = TABLE1, rng=None, initi
         children = uniform_mutation(children, settings.mutation_probability, settings.mutation, rng)
         merged = current + _Evaluated.of(children, n)
         current, ranks = _survivors(merged, mu, memo, problem, settings.noise_sigma, rng)
-    return RunResult(current.pop, current.sat, ranks)
+    return RunResult(current.pop, current.sat, ranks, memo)

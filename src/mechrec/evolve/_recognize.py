@@ -91,8 +91,12 @@ def component_restrictions(genomes: np.ndarray, labels: np.ndarray) -> np.ndarra
 
 
 def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 1, rng=None, initial=None,
-             components=None):
+             components=None, archive_scorer=None, archive_size: int = 0):
     """R independent NSGA-II runs, final populations merged and post-processed.
+
+    With ``archive_scorer`` (a function of ``(K, L)`` canonical genomes returning
+    ``(K,)`` scores, higher better) the ``archive_size`` best-scored feasible genomes
+    that the runs evaluated at any generation join the final populations.
 
     Returns
     -------
@@ -107,6 +111,12 @@ def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 
     finals = [nsga2(problem, settings=settings, rng=np.random.default_rng(s), initial=initial) for s in seeds]
     pop = np.concatenate([r.population for r in finals])
     sat = np.concatenate([r.satisfied for r in finals])
+    if archive_scorer is not None and archive_size > 0:
+        seen = np.unique(np.concatenate([r.memo.feasible() for r in finals]), axis=0)
+        if len(seen):
+            best = seen[np.argsort(-np.asarray(archive_scorer(seen), float), kind="stable")[:archive_size]]
+            pop = np.concatenate([pop, best])
+            sat = np.concatenate([sat, np.ones((len(best), sat.shape[1]), dtype=bool)])
     if components is not None:
         extra = component_restrictions(pop[sat.all(axis=1)], components)
         if len(extra):
@@ -128,6 +138,8 @@ def recognize(
     seed_population: bool = False,
     seed_leave_one_out: bool = False,
     components=None,
+    archive_scorer=None,
+    archive_size: int = 0,
     rng=None,
 ) -> list[Candidate]:
     """Ranked mechanism hypotheses for a set of detections.
@@ -162,6 +174,12 @@ def recognize(
         Groups of detections with no plausible link between groups (beyond the
         paper). Each feasible final genome that spans several groups is also
         proposed cut down to each of them (:func:`component_restrictions`).
+    archive_scorer : callable, optional
+        Scores canonical genomes ``(K, L)`` -> ``(K,)``, higher better (beyond the
+        paper). The ``archive_size`` best-scored feasible genomes evaluated in any
+        generation are also candidates: a hypothesis the objectives dominate (a
+        four-bar beside a linked fragment, say) survives to the ranking.
+    archive_size : int
     rng : int, numpy.random.Generator or None
 
     Returns
@@ -173,5 +191,6 @@ def recognize(
     problem = Problem.from_detections(joint_strength, connection_strength, positions, d_min=d_min, ground=ground)
     initial = evidence_seeds(joint_strength, connection_strength, leave_one_out=seed_leave_one_out) \
         if seed_population else None
-    genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial, components=components)
+    genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial, components=components,
+                          archive_scorer=archive_scorer, archive_size=archive_size)
     return to_candidates(genomes, f, np.asarray(positions, float).reshape(-1, 2), ground=ground, limit=limit)

@@ -89,6 +89,10 @@ class RecognitionSettings:
     """Order of the feasible set: 'likelihood' (mechrec) or 'paper' (f2 first, §3.2.4)."""
     seed_population: bool = True
     """Seed NSGA-II with hypotheses read off the strengths (beyond the paper)."""
+    archive: int = 20
+    """The best of every feasible hypothesis the optimizer evaluated, by the ranking's
+    likelihood (without its ground term), that join the final population: this many
+    (beyond the paper; 0 for none)."""
     frame_edges: bool = False
     """Keep the paper's connection strengths between two confident ground pivots.
     The frame is implicit and never an edge (design.md), so by default they are
@@ -167,14 +171,19 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
 def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSettings(), rng=None) -> list[Candidate]:
     """NSGA-II, post-processing and ranking (stages 3 and 4)."""
     from mechrec.evolve import recognize as evolve_recognize
-    from mechrec.recognition._ranking import detection_groups
+    from mechrec.recognition._ranking import detection_groups, genome_scores
 
     if len(prep.xy) < 4:
         return []
+
+    def scorer(genomes):
+        return genome_scores(genomes, prep.probability, prep.conn)
+
     cands = evolve_recognize(prep.strength, prep.conn, prep.xy, d_min=scaled_d_min(prep.width, prep.height),
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
                              seed_leave_one_out=settings.seed_population,
                              components=detection_groups(prep.conn),
+                             archive_scorer=scorer if settings.archive else None, archive_size=settings.archive,
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,

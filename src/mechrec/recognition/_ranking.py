@@ -114,6 +114,28 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     return out
 
 
+def genome_scores(genomes, joint_probability, connection_strength) -> np.ndarray:
+    """:func:`likelihood_scores` without the ground term, for many canonical genomes at once, (K,).
+
+    A genome's first N bits are its active detections, the rest its edges in
+    :func:`mechrec.model.edge_pairs` order (masked: no edge to an inactive joint).
+    Vectorised, so every feasible hypothesis the optimizer evaluated can be scored
+    (``RecognitionSettings.archive``).
+    """
+    from mechrec.model import edge_pairs
+
+    g = np.atleast_2d(np.asarray(genomes, bool))
+    q = np.clip(np.asarray(joint_probability, float), 0.0, 1.0)
+    n = len(q)
+    rows, cols = edge_pairs(n)
+    pt = np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
+    comp = detection_groups(connection_strength)
+    touched = (g[:, :n].astype(float) @ (comp[:, None] == np.arange(comp.max() + 1)[None, :])) > 0
+    live = touched[:, comp]  # (K, N): the detections of the groups each genome touches
+    base = live @ np.log1p(-np.clip(q, _EPS, 1 - _EPS)) + (live[:, rows] & live[:, cols]) @ np.log1p(-pt)
+    return base + g[:, :n] @ _logit(q) + g[:, n:] @ _logit(pt)
+
+
 def min_body_angle(mechanism) -> float:
     """Smallest angle (degrees) at a joint between two of its bodies (180 when no joint has two).
 
