@@ -33,7 +33,8 @@ def test_train_writes_a_deterministic_model(tmp_path, make_four_bar, capsys):
     ma, mb = DetectorModel.load(a), DetectorModel.load(b)
     np.testing.assert_array_equal(ma.joint_weights, mb.joint_weights)
     assert ma.info["n_images"] == 2 and ma.info["degraded_copies"] == 1  # one degraded copy of each by default
-    assert "trained on 2 images" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "trained on 2 images" in out and "joint probability = sigmoid" in out
     # an existing model is not replaced without --force
     assert main(["train", "--data", str(d), "--out", str(a), "--no-progress"]) == 2
 

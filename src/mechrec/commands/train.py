@@ -83,4 +83,9 @@ def run(args) -> int:
           f"{model.info['ground_windows']} ground windows"
           f"{'' if model.verifier is None else ', second stage'}"
           f"{'' if model.links is None else ', connection classifier'}, {size / 1024:.0f} KB")
+    if model.verifier is not None:
+        cal = model.verifier.calibration
+        print("joint probability = sigmoid(a*s + b*s/s_max + c): "
+              + ("a={:.3f} b={:.3f} c={:.3f}, fitted on the images the joint trees did not see".format(*cal)
+                 if cal is not None else "too few calibration images, the default constant is used"))
     return 0
