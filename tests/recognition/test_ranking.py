@@ -113,22 +113,40 @@ def test_a_candidate_with_two_bodies_on_top_of_each_other_ranks_after_one_withou
     assert min_body_angle(Mechanism.from_edges([Joint(0, 0), Joint(1, 0)], [(0, 1)])) == 180.0
 
 
-def test_genome_scores_are_the_likelihood_without_its_ground_term():
+def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_touched():
+    from math import log, sqrt
+
     from mechrec.experiments import DetectionParams, parameterized_detections
     from mechrec.model import atlas, encode
     from mechrec.recognition._pipeline import Prepared, RecognitionSettings, optimize
     from mechrec.recognition._ranking import genome_scores
 
-
     truth = atlas()["watt-binary-ground"].mechanism(rng=0)
     det = parameterized_detections(truth, DetectionParams(0.9, -0.2, 0.1, 0.1, -0.4, 0.1, 0.1), rng=0)
     n = len(det.positions)
     q = np.clip(det.joint_strength, 0.05, 0.95)
-    prep = Prepared(800, 600, det.positions, det.joint_strength, np.zeros(n), np.full(n, 5.0),
-                    det.connection_strength, q, np.zeros(n, bool), {})
+    conn = det.connection_strength
+    prep = Prepared(800, 600, det.positions, det.joint_strength, np.zeros(n), np.full(n, 5.0), conn, q,
+                    np.zeros(n, bool), {})
     cands = optimize(prep, settings=RecognitionSettings(top=None), rng=0)
     assert len(cands) > 3
-    genomes = np.array([encode(list(c.detection_indices), [(c.detection_indices[a], c.detection_indices[b])
-                                                            for a, b in c.edges], n) for c in cands])
-    np.testing.assert_allclose(genome_scores(genomes, q, det.connection_strength),
-                               likelihood_scores(cands, q, det.connection_strength), atol=1e-9)
+    groups = detection_groups(conn)
+
+    def by_hand(used, edges):  # every joint and pair of the touched groups: used or not
+        live = [i for i in range(n) if groups[i] in {groups[u] for u in used}]
+        total = 0.0
+        for a, i in enumerate(live):
+            total += log(q[i]) if i in used else log(1 - q[i])
+            for k in live[a + 1:]:
+                p = min(max(conn[i, k] * sqrt(q[i] * q[k]), 1e-3), 1 - 1e-3)
+                total += log(p) if (i, k) in edges else log(1 - p)
+        return total
+
+    expected, genomes = [], []
+    for c in cands:
+        used = [int(d) for d in c.detection_indices]
+        edges = {tuple(sorted((used[a], used[b]))) for a, b in c.edges}
+        expected.append(by_hand(set(used), edges))
+        genomes.append(encode(used, edges, n))
+    np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn), expected, atol=1e-9)
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn), expected, atol=1e-9)

@@ -176,18 +176,20 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
     if len(prep.xy) < 4:
         return []
 
+    groups = detection_groups(prep.conn)
+
     def scorer(genomes):
-        return genome_scores(genomes, prep.probability, prep.conn)
+        return genome_scores(genomes, prep.probability, prep.conn, groups=groups)
 
     cands = evolve_recognize(prep.strength, prep.conn, prep.xy, d_min=scaled_d_min(prep.width, prep.height),
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
                              seed_leave_one_out=settings.seed_population,
-                             components=detection_groups(prep.conn),
+                             components=groups,
                              archive_scorer=scorer if settings.archive else None, archive_size=settings.archive,
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,
-                  limit=settings.top)
+                  limit=settings.top, groups=groups)
 
 
 def recognize_array(

@@ -83,43 +83,40 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
 
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
-                      ground_weight: float = 0.5, ground_clip: float = 4.0) -> np.ndarray:
+                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
-    probabilities in [0, 1] (the pipeline calibrates the SVM decision values).
-    ``ground_strength`` (N,), the ground-pivot detector's log-odds, adds
-    ``ground_weight * clip(g, ±ground_clip)`` for each of the candidate's ground
-    joints and subtracts it for each of its moving joints (tempered: the detector's
-    log-odds are over-confident on kinds of drawing it was not trained on).
+    probabilities in [0, 1] (the pipeline calibrates the SVM decision values);
+    :func:`genome_scores` of the candidates' genomes. ``ground_strength`` (N,), the
+    ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ±ground_clip)``
+    for each of the candidate's ground joints and subtracts it for each of its moving
+    joints (tempered: the detector's log-odds are over-confident on kinds of drawing
+    it was not trained on).
     """
-    q = np.clip(np.asarray(joint_probability, float), 0.0, 1.0)
-    pt = np.clip(np.asarray(connection_strength, float) * np.sqrt(q[:, None] * q[None, :]), _EPS, 1 - _EPS)
-    lq, lp = _logit(q), _logit(pt)
-    lg = None if ground_strength is None else ground_weight * np.clip(np.asarray(ground_strength, float),
-                                                                       -ground_clip, ground_clip)
-    # Baseline of each group of detections: every joint false, every pair apart.
-    comp = detection_groups(connection_strength)
-    l0 = np.log1p(-np.clip(q, _EPS, 1 - _EPS))
-    out = np.empty(len(candidates))
-    for k, cand in enumerate(candidates):
-        idx = np.asarray(cand.detection_indices, int)
-        e = np.array(cand.edges, int).reshape(-1, 2)
-        live = np.flatnonzero(np.isin(comp, comp[idx]))
-        iu = np.triu_indices(len(live), 1)
-        base = l0[live].sum() + np.log1p(-pt[np.ix_(live, live)][iu]).sum()
-        out[k] = base + lq[idx].sum() + lp[idx[e[:, 0]], idx[e[:, 1]]].sum()
-        if lg is not None:
+    from mechrec.model import encode, genome_length
+
+    n = len(joint_probability)
+    genomes = np.array([encode(c.detection_indices, [(c.detection_indices[a], c.detection_indices[b])
+                                                     for a, b in c.edges], n) for c in candidates], bool)
+    out = genome_scores(genomes.reshape(-1, genome_length(n)), joint_probability, connection_strength, groups=groups)
+    if ground_strength is not None:
+        lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
+        for k, cand in enumerate(candidates):
+            idx = np.asarray(cand.detection_indices, int)
             out[k] += float(np.sum(np.where(cand.mechanism.ground_mask(), lg[idx], -lg[idx])))
     return out
 
 
-def genome_scores(genomes, joint_probability, connection_strength) -> np.ndarray:
-    """:func:`likelihood_scores` without the ground term, for many canonical genomes at once, (K,).
+def genome_scores(genomes, joint_probability, connection_strength, *, groups=None) -> np.ndarray:
+    """Log-likelihood of the detections under each hypothesis, without the ground term, (K,).
 
     A genome's first N bits are its active detections, the rest its edges in
     :func:`mechrec.model.edge_pairs` order (masked: no edge to an inactive joint).
-    Vectorised, so every feasible hypothesis the optimizer evaluated can be scored
+    The baseline of the groups a genome touches (``groups``, default
+    :func:`detection_groups`) is every joint false and every pair apart; each
+    active joint adds its logit, each edge its discounted pair's. Vectorised over
+    genomes, so every feasible hypothesis the optimizer evaluated can be scored
     (``RecognitionSettings.archive``).
     """
     from mechrec.model import edge_pairs
@@ -129,7 +126,9 @@ def genome_scores(genomes, joint_probability, connection_strength) -> np.ndarray
     n = len(q)
     rows, cols = edge_pairs(n)
     pt = np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
-    comp = detection_groups(connection_strength)
+    comp = detection_groups(connection_strength) if groups is None else np.asarray(groups, int)
+    if not n:
+        return np.zeros(len(g))
     touched = (g[:, :n].astype(float) @ (comp[:, None] == np.arange(comp.max() + 1)[None, :])) > 0
     live = touched[:, comp]  # (K, N): the detections of the groups each genome touches
     base = live @ np.log1p(-np.clip(q, _EPS, 1 - _EPS)) + (live[:, rows] & live[:, cols]) @ np.log1p(-pt)
@@ -158,7 +157,7 @@ def min_body_angle(mechanism) -> float:
 
 
 def rerank(candidates, joint_probability, connection_strength, ground_strength=None, *,
-           ranking: str = "likelihood", limit=None):
+           ranking: str = "likelihood", limit=None, groups=None):
     """Candidates in the chosen order, ranks renumbered from 1, at most ``limit``."""
     from dataclasses import replace
 
@@ -166,10 +165,12 @@ def rerank(candidates, joint_probability, connection_strength, ground_strength=N
         raise ValueError(f"ranking must be 'likelihood' or 'paper', got {ranking!r}")
     cands = list(candidates)
     if ranking == "likelihood" and cands:
-        scores = likelihood_scores(cands, joint_probability, connection_strength, ground_strength)
+        scores = likelihood_scores(cands, joint_probability, connection_strength, ground_strength, groups=groups)
         stuck = np.array([bool(instantaneous_analysis(c.mechanism).immobile_bodies)
                           or min_body_angle(c.mechanism) < OVERLAP_DEGREES for c in cands])
-        order = np.lexsort((-scores, stuck))  # drawable candidates whose every body moves first, then by score
+        # drawable candidates whose every body moves first, then by score; scores equal to
+        # 1e-9 (the same evidence summed in another order) keep the optimizer's order
+        order = np.lexsort((-np.round(scores, 9), stuck))
         cands = [replace(cands[i], extra={**cands[i].extra, "score": float(scores[i])}) for i in order]
     cands = cands[:limit] if limit is not None else cands
     return [replace(c, rank=k) for k, c in enumerate(cands, start=1)]

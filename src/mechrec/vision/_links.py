@@ -206,22 +206,31 @@ class LinkModel:
 
 JOINT_CALIBRATION = (0.217, 5.612, -3.250)
 """Platt scaling of a two-stage detection into the probability that it is a joint:
-``p = sigmoid(a * strength + b * strength / max strength + c)``. Fitted by logistic
-regression on the shipped detector's detections (both stages, strength above -3) of
-the 115 training images of ``mech130`` (AUC 0.976; the strength alone 0.976). Refitted
-with each shipped model: the previous model's (0.309, 6.517, -5.356) read the
-present model's lower strengths as false joints (``mech130`` test split, 5 runs an
-image: success / top-1 69.3 / 66.7 % with it, 74.7 / 74.7 % refitted)."""
+``p = sigmoid(a * strength + b * strength / max strength + c)``, for models trained
+before each model carried its own (``DetectorModel.joint_calibration``, fitted at
+training time by :func:`mechrec.vision._train_verifier.fit_calibration`). Fitted by
+logistic regression on session 4's shipped detector's detections (both stages,
+strength above -3) of the 115 training images of ``mech130`` (AUC 0.976; the
+strength alone 0.976). A calibration fitted to another model reads its strengths
+wrongly: that model's predecessor's (0.309, 6.517, -5.356) gave success / top-1
+69.3 / 66.7 % on the ``mech130`` test split (5 runs an image), 74.7 / 74.7 % refitted."""
+
+
+def calibration_features(strength: np.ndarray) -> np.ndarray:
+    """What the calibration reads of a figure's detections, (N, 2): each strength and
+    its ratio to the figure's strongest."""
+    strength = np.asarray(strength, float)
+    smax = max(float(strength.max()), 1e-9) if len(strength) else 1.0
+    return np.stack([strength, strength / smax], axis=1)
 
 
 def joint_probability(strength: np.ndarray, *, calibration=JOINT_CALIBRATION) -> np.ndarray:
     """Probability that each detection is a joint, (N,), from the figure's strengths (N,)."""
-    strength = np.asarray(strength, float)
     if not len(strength):
         return np.zeros(0)
     a, b, c = calibration
-    smax = max(float(strength.max()), 1e-9)
-    return 1.0 / (1.0 + np.exp(-np.clip(a * strength + b * strength / smax + c, -50.0, 50.0)))
+    x = calibration_features(strength)
+    return 1.0 / (1.0 + np.exp(-np.clip(a * x[:, 0] + b * x[:, 1] + c, -50.0, 50.0)))
 
 
 def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,

@@ -169,15 +169,15 @@ def fit_calibration(runs, shift: float, floor: float) -> tuple[float, float, flo
     """
     from sklearn.linear_model import LogisticRegression
 
+    from mechrec.vision._links import calibration_features
+
     X, y = [], []
     for vs, match, _ in runs:
         s = vs + shift
         ok = s >= floor
-        if not ok.any():
-            continue
-        s = s[ok]
-        X.append(np.stack([s, s / max(float(s.max()), 1e-9)], 1))
-        y.append(match[ok] >= 0)
+        if ok.any():
+            X.append(calibration_features(s[ok]))
+            y.append(match[ok] >= 0)
     if not X:
         return None
     X, y = np.concatenate(X), np.concatenate(y)

@@ -149,10 +149,7 @@ class Verifier:
     @classmethod
     def from_arrays(cls, z) -> Verifier:
         shift, max_c, thr, merge = (float(v) for v in z["verifier_settings"])
-        cal = None
-        if "verifier_calibration" in z.files:
-            a, b, c = (float(v) for v in z["verifier_calibration"])
-            cal = (a, b, c)
+        cal = tuple(float(v) for v in z["verifier_calibration"]) if "verifier_calibration" in z.files else None
         return cls(Trees.from_arrays(z, "verifier_joint"), Trees.from_arrays(z, "verifier_ground"), shift,
                    int(max_c), thr, merge, cal)
 
