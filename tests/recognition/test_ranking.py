@@ -15,7 +15,7 @@ def _cand(edges, used):
 
 
 def _evidence():
-    q = np.full(7, 0.9)
+    q = np.full(7, 0.8)  # at the ranking's JOINT_CAP
     conn = np.full((7, 7), 0.01)
     for i, j in [(0, 1), (1, 2), (2, 3), (4, 5), (5, 6)]:
         conn[i, j] = conn[j, i] = 0.99
@@ -63,8 +63,8 @@ def test_edges_to_a_doubtful_detection_are_discounted_by_its_probability():
     with_letter = Candidate(mech, 0, mech.edges, kutzbach(mech), True, {}, (0, 1, 2, 3, 4))
     s = likelihood_scores([four_bar, with_letter], q, conn)
     # the letter's two edges would add 2 * logit(0.99) = 9.2 and its joint term logit(0.2) = -1.4;
-    # discounted by sqrt(0.2 * 0.9) they add 2 * logit(0.42) = -0.6
-    expected = np.log(0.2 / 0.8) + 2 * np.log(0.99 * np.sqrt(0.18) / (1 - 0.99 * np.sqrt(0.18)))
+    # discounted by sqrt(0.2 * 0.8) they add 2 * logit(0.40) = -0.8
+    expected = np.log(0.2 / 0.8) + 2 * np.log(0.99 * np.sqrt(0.16) / (1 - 0.99 * np.sqrt(0.16)))
     assert np.isclose(s[1] - s[0], expected)
     assert s[0] > s[1]
 
@@ -119,12 +119,13 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
     from mechrec.experiments import DetectionParams, parameterized_detections
     from mechrec.model import atlas, encode
     from mechrec.recognition._pipeline import Prepared, RecognitionSettings, optimize
-    from mechrec.recognition._ranking import genome_scores
+    from mechrec.recognition._ranking import JOINT_CAP, genome_scores
 
     truth = atlas()["watt-binary-ground"].mechanism(rng=0)
     det = parameterized_detections(truth, DetectionParams(0.9, -0.2, 0.1, 0.1, -0.4, 0.1, 0.1), rng=0)
     n = len(det.positions)
     q = np.clip(det.joint_strength, 0.05, 0.95)
+    q[:2] = 0.99  # above JOINT_CAP: the cap is exercised
     conn = det.connection_strength
     prep = Prepared(800, 600, det.positions, det.joint_strength, np.zeros(n), np.full(n, 5.0), conn, q,
                     np.zeros(n, bool), {})
@@ -134,11 +135,12 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
 
     def by_hand(used, edges):  # every joint and pair of the touched groups: used or not
         live = [i for i in range(n) if groups[i] in {groups[u] for u in used}]
+        qc = [min(x, JOINT_CAP) for x in q]
         total = 0.0
         for a, i in enumerate(live):
-            total += log(q[i]) if i in used else log(1 - q[i])
+            total += log(qc[i]) if i in used else log(1 - qc[i])
             for k in live[a + 1:]:
-                p = min(max(conn[i, k] * sqrt(q[i] * q[k]), 1e-3), 1 - 1e-3)
+                p = min(max(conn[i, k] * sqrt(qc[i] * qc[k]), 1e-3), 1 - 1e-3)
                 total += log(p) if (i, k) in edges else log(1 - p)
         return total
 
@@ -150,3 +152,24 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
         genomes.append(encode(used, edges, n))
     np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn), expected, atol=1e-9)
     np.testing.assert_allclose(likelihood_scores(cands, q, conn), expected, atol=1e-9)
+
+
+def test_joint_cap_keeps_two_confident_false_detections_from_outbidding_the_four_bar(monkeypatch):
+    from mechrec.model import encode
+    from mechrec.recognition import _ranking
+    from mechrec.recognition._ranking import JOINT_CAP, genome_scores
+
+    # held-out scan 0110 of mech130: a four-bar 0-1-2-3 drawn with full-strength edges, and two false
+    # detections 4, 5 on the ground symbols under pivots 2 and 1, as confident as the joints.
+    q = np.array([0.99, 0.99, 0.98, 0.97, 0.97, 0.92])
+    conn = np.zeros((6, 6))
+    for (i, j), c in {(0, 1): 1.0, (0, 3): 1.0, (2, 3): 1.0, (1, 5): 0.7, (2, 4): 0.7, (4, 5): 0.96}.items():
+        conn[i, j] = conn[j, i] = c
+    truth = encode([0, 1, 2, 3], [(0, 1), (0, 3), (2, 3)], 6)
+    padded = encode(range(6), [(0, 1), (0, 3), (2, 3), (1, 5), (2, 4), (4, 5), (3, 4)], 6)
+    assert JOINT_CAP < 0.9
+    capped = genome_scores(np.array([truth, padded]), q, conn)
+    monkeypatch.setattr(_ranking, "JOINT_CAP", 1.0)
+    raw = genome_scores(np.array([truth, padded]), q, conn)
+    assert raw[1] > raw[0]  # trusting 0.97 outright, leaving the false pair out costs more than a 0.0 edge
+    assert capped[0] > capped[1]

@@ -36,6 +36,20 @@ closer than 5.5 degrees; a hypothesis does it when it reads a point marked on a
 link (a coupler point, say) as a joint of a second body lying along the first.
 The paper's order is kept as ``ranking='paper'``.
 
+No detection is trusted beyond ``JOINT_CAP`` = 0.8: ``q`` is capped there before it
+enters the likelihood. On a kind of drawing the detector was not trained on, its
+false detections (a ground symbol right under a pin, a coupler point drawn as a
+pin) reach a calibrated 0.92-0.97, and leaving a 0.97 detection out costs
+log(0.03) = -3.5, more than a false edge of strength 0.7 costs a hypothesis that
+takes it in; at the cap the cost is log(0.2) = -1.6, while taking a true joint in
+gains log(0.8) instead of log(0.99), a fixed amount per joint. The cap was chosen
+on 69 scan figures the held-out-scan detector never saw (the scan images of the
+shipped model's training set; 3 runs an image): top-1 83.1 / 84.5 / 84.5 / 85.5 /
+83.1 % with no cap and caps 0.9 / 0.85 / 0.8 / 0.7. On the held-out-scan split of
+``mech130`` it took top-1 / top-3 / top-5 from 69.2 / 75.4 / 76.2 % to 72.3 / 78.5 /
+78.5 % (0110 and 0114 at rank 1 in every run); the ``mech130`` test split is
+unchanged.
+
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
 every hypothesis that leaves them out, and the best-scored candidate became the
@@ -58,6 +72,7 @@ import numpy as np
 from mechrec.model import instantaneous_analysis
 
 _EPS = 1e-3
+JOINT_CAP = 0.8
 GROUP_THRESHOLD = 0.2
 OVERLAP_DEGREES = 3.0
 
@@ -115,14 +130,15 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     :func:`mechrec.model.edge_pairs` order (masked: no edge to an inactive joint).
     The baseline of the groups a genome touches (``groups``, default
     :func:`detection_groups`) is every joint false and every pair apart; each
-    active joint adds its logit, each edge its discounted pair's. Vectorised over
+    active joint adds its logit, each edge its discounted pair's. Joint
+    probabilities are capped at :data:`JOINT_CAP`. Vectorised over
     genomes, so every feasible hypothesis the optimizer evaluated can be scored
     (``RecognitionSettings.archive``).
     """
     from mechrec.model import edge_pairs
 
     g = np.atleast_2d(np.asarray(genomes, bool))
-    q = np.clip(np.asarray(joint_probability, float), 0.0, 1.0)
+    q = np.clip(np.asarray(joint_probability, float), 0.0, JOINT_CAP)
     n = len(q)
     rows, cols = edge_pairs(n)
     pt = np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
