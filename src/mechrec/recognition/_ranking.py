@@ -43,12 +43,12 @@ pin) reach a calibrated 0.92-0.97, and leaving a 0.97 detection out costs
 log(0.03) = -3.5, more than a false edge of strength 0.7 costs a hypothesis that
 takes it in; at the cap the cost is log(0.2) = -1.6, while taking a true joint in
 gains log(0.8) instead of log(0.99), a fixed amount per joint. The cap was chosen
-on 69 scan figures the held-out-scan detector never saw (the scan images of the
-shipped model's training set; 3 runs an image): top-1 83.1 / 84.5 / 84.5 / 85.5 /
-83.1 % with no cap and caps 0.9 / 0.85 / 0.8 / 0.7. On the held-out-scan split of
-``mech130`` it took top-1 / top-3 / top-5 from 69.2 / 75.4 / 76.2 % to 72.3 / 78.5 /
-78.5 % (0110 and 0114 at rank 1 in every run); the ``mech130`` test split is
-unchanged.
+on a validation set apart from ``mech130`` (the 69 scan figures of the shipped
+model's training set, which a detector trained on its other figures never saw; top-1
+83.1 % uncapped, 84.5 / 84.5 / 85.5 / 83.1 % at 0.9 / 0.85 / 0.8 / 0.7). On the
+held-out-scan split of ``mech130`` it took success / top-1 / top-3 / top-5 from 83.1 /
+69.2 / 75.4 / 76.2 % to 82.3 / 72.3 / 78.5 / 78.5 %; the ``mech130`` test split is
+unchanged (``docs/vision/``).
 
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
