@@ -43,9 +43,11 @@ pin) reach a calibrated 0.92-0.97, and leaving a 0.97 detection out costs
 log(0.03) = -3.5, more than a false edge of strength 0.7 costs a hypothesis that
 takes it in; at the cap the cost is log(0.2) = -1.6, while taking a true joint in
 gains log(0.8) instead of log(0.99), a fixed amount per joint. The cap was chosen
-on a validation set apart from ``mech130`` (the 69 scan figures of the shipped
-model's training set, which a detector trained on its other figures never saw; top-1
-83.1 % uncapped, 84.5 / 84.5 / 85.5 / 83.1 % at 0.9 / 0.85 / 0.8 / 0.7). On the
+on a validation set apart from ``mech130``: the 69 scan figures of the shipped
+model's training set, which a detector trained on its other figures never saw. With
+one such detector (trained with JPEG in its degraded copies) top-1 was 83.1 %
+uncapped and 84.5 / 84.5 / 85.5 / 83.1 % at 0.9 / 0.85 / 0.8 / 0.7; with the adopted
+one the cap changed no rank. On the
 held-out-scan split of ``mech130`` it took success / top-1 / top-3 / top-5 from 83.1 /
 69.2 / 75.4 / 76.2 % to 82.3 / 72.3 / 78.5 / 78.5 %; the ``mech130`` test split is
 unchanged (``docs/vision/``).
