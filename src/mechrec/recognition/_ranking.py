@@ -47,10 +47,9 @@ on a validation set apart from ``mech130``: the 69 scan figures of the shipped
 model's training set, which a detector trained on its other figures never saw. With
 one such detector (trained with JPEG in its degraded copies) top-1 was 83.1 %
 uncapped and 84.5 / 84.5 / 85.5 / 83.1 % at 0.9 / 0.85 / 0.8 / 0.7; with the adopted
-one the cap changed no rank. On the
-held-out-scan split of ``mech130`` it took success / top-1 / top-3 / top-5 from 83.1 /
-69.2 / 75.4 / 76.2 % to 82.3 / 72.3 / 78.5 / 78.5 %; the ``mech130`` test split is
-unchanged (``docs/vision/``).
+one the cap changed no rank. On the held-out-scan split of ``mech130`` it took
+success / top-1 / top-3 / top-5 from 83.1 / 69.2 / 75.4 / 76.2 % to 82.3 / 72.3 /
+78.5 / 78.5 %; the ``mech130`` test split is unchanged (``docs/vision/``).
 
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
@@ -142,11 +141,11 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     g = np.atleast_2d(np.asarray(genomes, bool))
     q = np.clip(np.asarray(joint_probability, float), 0.0, JOINT_CAP)
     n = len(q)
+    if not n:
+        return np.zeros(len(g))
     rows, cols = edge_pairs(n)
     pt = np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
     comp = detection_groups(connection_strength) if groups is None else np.asarray(groups, int)
-    if not n:
-        return np.zeros(len(g))
     touched = (g[:, :n].astype(float) @ (comp[:, None] == np.arange(comp.max() + 1)[None, :])) > 0
     live = touched[:, comp]  # (K, N): the detections of the groups each genome touches
     base = live @ np.log1p(-np.clip(q, _EPS, 1 - _EPS)) + (live[:, rows] & live[:, cols]) @ np.log1p(-pt)
