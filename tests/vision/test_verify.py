@@ -174,3 +174,66 @@ def test_detect_on_a_stretched_gray_does_not_stretch_it_again(drawer):
     b = detect(gray, min_strength=-3.0, normalized=True)
     np.testing.assert_array_equal(a.xy, b.xy)
     np.testing.assert_array_equal(a.strength, b.strength)
+
+
+def _round_marks(shape=(120, 160)):
+    """A filled disc of radius 6 at (40, 60) and a 2-px ring of outer radius 9 at (110, 60),
+    each with a line leaving it; ink 0, paper 1."""
+    from skimage.draw import disk, line_aa
+
+    g = np.ones(shape, np.float32)
+    g[disk((60, 40), 6.0, shape=shape)] = 0.0
+    g[disk((60, 110), 9.0, shape=shape)] = 0.0
+    g[disk((60, 110), 7.0, shape=shape)] = 1.0
+    for c0, c1 in ((40, 5), (110, 155)):
+        for d in (0, 1):
+            rr, cc, _ = line_aa(60 + d, c0, 60 + d, c1)
+            g[rr, cc] = 0.0
+    return g
+
+
+def test_pin_extent_is_the_outer_edge_of_discs_and_rings_and_shrinks_off_centre():
+    from mechrec.vision._verify import pin_extent
+
+    g = _round_marks()
+    ext = pin_extent(g, np.array([[40.0, 60.0], [110.0, 60.0]]), 6.0)
+    assert ext == pytest.approx([6.0, 9.0], abs=1.0)  # the line leaving each mark does not extend it
+    off = pin_extent(g, np.array([[43.0, 60.0], [113.0, 60.0]]), 6.0)
+    assert off[0] < ext[0] - 1.0  # a disc is covered to a smaller radius off its centre
+    assert not off[1] >= ext[1] - 2.0  # a ring at no single radius (NaN) or a smaller one
+    assert np.isnan(pin_extent(np.ones((50, 50), np.float32), np.array([[25.0, 25.0]]), 5.0)).all()
+
+
+@pytest.mark.parametrize("radius", [4.0, 7.0, 10.0])
+@pytest.mark.parametrize("guess", [0.5, 2.0])
+def test_measured_radius_recovers_the_drawn_pins_from_a_wrong_level_radius(drawer, radius, guess):
+    from mechrec.vision._verify import figure_radius, measured_radius, typical_radius
+
+    gray, joints = _pin_image(drawer, radius=radius)
+    off = joints + np.array([0.4, -0.3]) * radius  # first-stage candidates sit off the centres
+    strength, levels = np.array([3.0, 2.0, 1.0]), np.full(3, guess * radius)
+    outer = radius + 1.2  # drawer's rings: outer radius
+    assert measured_radius(gray, off, strength, levels) == pytest.approx(outer, rel=0.15)
+    assert figure_radius("typical", gray, off, strength, levels) == typical_radius(strength, levels) == guess * radius
+    with pytest.raises(ValueError, match="rule"):
+        figure_radius("largest", gray, off, strength, levels)
+
+
+def test_measured_radius_falls_back_to_the_level_radius_without_a_round_mark():
+    from mechrec.vision._verify import measured_radius
+
+    blank = np.ones((80, 80), np.float32)
+    assert measured_radius(blank, np.array([[40.0, 40.0]]), np.array([1.0]), np.array([5.0])) == 5.0
+    assert measured_radius(blank, np.zeros((0, 2)), np.zeros(0), np.zeros(0)) == 1.0
+
+
+def test_the_radius_rule_survives_a_round_trip_and_older_models_read_as_typical(tmp_path):
+    model = default_model()
+    measured = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, radius_rule="measured"))
+    assert DetectorModel.load(measured.save(tmp_path / "m.npz")).verifier.radius_rule == "measured"
+    path = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, radius_rule="typical")).save(
+        tmp_path / "t.npz")
+    with np.load(path, allow_pickle=False) as z:  # a model file written before the rule existed
+        arrays = {k: z[k] for k in z.files if k != "verifier_radius_rule"}
+    np.savez(tmp_path / "old.npz", **arrays)
+    assert DetectorModel.load(tmp_path / "old.npz").verifier.radius_rule == "typical"

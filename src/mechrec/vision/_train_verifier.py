@@ -31,7 +31,7 @@ from mechrec.vision._features import (
     context_features,
     ground_features,
 )
-from mechrec.vision._verify import Trees, Verifier, grid, offsets_features, typical_radius, verify
+from mechrec.vision._verify import Trees, Verifier, figure_radius, grid, offsets_features, verify
 
 TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
 """Where the features are sampled around each candidate, in pin radii: wider than the
@@ -58,6 +58,8 @@ class VerifierSettings:
     max_depth: int = 8
     learning_rate: float = 0.1
     l2_regularization: float = 1.0
+    radius_rule: str = "measured"
+    """How each figure's pin radius is found (:func:`mechrec.vision._verify.figure_radius`)."""
 
 
 def _first_stage(gray: np.ndarray, model, threshold: float):
@@ -86,7 +88,7 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
         return ((np.zeros((0, N_FEATURES), np.float32), np.zeros(0, bool)),
                 (np.zeros((0, N_GROUND_FEATURES), np.float32), np.zeros(0, bool)))
     context = context_features(s, ground_at(xy), r)
-    r = np.full(len(r), typical_radius(s, r))  # described at the figure's pin size, as in verify()
+    r = np.full(len(r), figure_radius(settings.radius_rule, img.gray, xy, s, r))  # as in verify()
     pos, feats = offsets_features(img.gray, xy, r, context, TRAIN_OFFSETS)
     pos = pos.reshape(-1, 2)
     # jittered true centres, described with the context of the nearest candidate
@@ -225,11 +227,12 @@ def train_verifier(images, model, settings: VerifierSettings | None = None, *, r
     if y.all() or not y.any() or yg.all() or not yg.any():
         raise ValueError("the training images give only one class of second-stage samples")
     joint, ground = fit_trees(X, y, settings, seed), fit_trees(Xg, yg, settings, seed)
-    verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold)
+    verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold,
+                        radius_rule=settings.radius_rule)
     cal = [images[i] for i in sorted(cal_idx)]
     runs = calibration_runs(tqdm(cal, desc="second stage: calibrating", disable=not progress, unit="img"),
                             model, verifier)
     shift = calibration_shift(runs, settings.target_recall) if cal else 0.0
     calibration = fit_calibration(runs, shift, settings.calibration_floor)
     return Verifier(joint, ground, shift, settings.max_candidates, settings.candidate_threshold,
-                    calibration=calibration)
+                    calibration=calibration, radius_rule=settings.radius_rule)
