@@ -94,3 +94,43 @@ def test_one_kind_of_pair_cannot_train(drawn_set):
     only_edges = [dataclasses.replace(im, edges=((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))) for im in imgs[:2]]
     with pytest.raises(ValueError, match="one class"):
         train_links(only_edges, model, LinkSettings(max_iter=5), rng=0)
+
+
+def test_dash_gaps_tell_a_dashed_line_from_a_drawn_link():
+    from PIL import Image, ImageDraw
+
+    from mechrec.synth import _draw as dr
+
+    pts = np.array([[40.0, 50.0], [360.0, 50.0], [40.0, 150.0], [360.0, 150.0]])
+    im = Image.new("L", (400, 200), 255)
+    d = ImageDraw.Draw(im)
+    d.line([tuple(pts[0]), tuple(pts[1])], fill=0, width=2)
+    dr.dashed(d, [pts[2], pts[3]], 2, 0, dash=6, gap=4)
+    f = pair_features(np.asarray(im, float) / 255.0, pts, np.ones(4), 6.0)
+    gaps, full = FEATURE_NAMES.index("dash_gaps"), FEATURE_NAMES.index("ink_full")
+    solid, dashed, empty = f[0], f[5], f[1]  # rows (0, 1), (2, 3), (0, 2)
+    assert solid[gaps] == 0 and solid[full] > 0.95
+    # about 30 dashes along 48 radii: one gap every other radius or so
+    assert 0.4 < dashed[gaps] < 0.9 and 0.5 < dashed[full] < 0.8
+    assert empty[gaps] == 0 and empty[full] == 0
+
+
+def test_a_model_trained_on_fewer_cues_reads_only_those(tmp_path):
+    # The shipped model's trees predate the full-resolution cues (the last two).
+    model = default_model()
+    n = model.links.n_features
+    assert n < N_LINK_FEATURES
+    img, m = _rendered("four-bar", "schematic", seed=5)
+    s = model.links.strengths(img.gray, m.positions, np.ones(m.n_joints), img.radius)
+    f = pair_features(img.gray, m.positions, np.ones(m.n_joints), img.radius)
+    z = model.links.trees.decision_function(f[:, :n])
+    iu = np.triu_indices(m.n_joints, 1)
+    np.testing.assert_allclose(s[iu], 1.0 / (1.0 + np.exp(-z)))
+    # a file whose classifier reads more cues than this mechrec computes is refused
+    path = tmp_path / "m.npz"
+    model.save(path)
+    z = dict(np.load(path))
+    z["link_features"] = np.array(N_LINK_FEATURES + 1)
+    np.savez(path, **z)
+    with pytest.raises(Exception, match="features"):
+        DetectorModel.load(path)

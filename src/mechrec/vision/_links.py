@@ -7,7 +7,7 @@ links drawn as two thin parallel outlines (the straight segment between their pi
 runs over the paper inside the outline), outlined plates (their edges run a pin
 radius or more outside the pins), and pairs of neighbouring bodies whose strokes
 touch at the shared pin (the geodesic path runs along both). What tells them apart
-is the combination of cues, so this module describes each pair with 21
+is the combination of cues, so this module describes each pair with 23
 of them (:func:`pair_features`) and a boosted-tree classifier trained on rendered
 figures (:func:`mechrec.vision._train_links.train_links`) turns them into the
 probability that the two joints are on one body. That probability is the
@@ -25,7 +25,12 @@ Features of a pair (i, j), lengths in the figure's typical pin radius ``R``:
 * the pair's distance and how many other detections (weighted by their
   probability) lie near the segment (a third pin in the way);
 * relational cues: the pair's geodesic strength and coverage relative to the best
-  of each joint's other pairs.
+  of each joint's other pairs;
+* at the image's own resolution (the maps above are min-pooled to a working scale,
+  which closes the gaps of a dashed line): the ink fraction along the segment and
+  how many gaps interrupt its ink, per pin radius of length. A dashed line (the
+  θ-reference lines and coupler curves textbooks draw) has one every few radii, a
+  drawn link none.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ FEATURE_NAMES = (
     *(f"side_{o:g}_best" for o in OFFSETS), *(f"side_{o:g}_both" for o in OFFSETS),
     "distance", "between", "near",
     "geodesic_rel_i", "geodesic_rel_j", "band_rel_i", "band_rel_j", "ink_band_x_geodesic",
+    "dash_gaps", "ink_full",
 )
 N_LINK_FEATURES = len(FEATURE_NAMES)
 
@@ -70,6 +76,14 @@ def _longest_run(below: np.ndarray) -> int:
     d = np.diff(np.concatenate([[0], below.astype(np.int8), [0]]))
     starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
     return int((ends - starts).max())
+
+
+def _interior_gaps(ink: np.ndarray) -> int:
+    """How many runs of paper lie between ink on both sides in a 1-D bool array."""
+    idx = np.nonzero(ink)[0]
+    if len(idx) < 2:
+        return 0
+    return int(np.count_nonzero(np.diff(idx) > 1))
 
 
 def pair_features(
@@ -100,7 +114,8 @@ def pair_features(
     geo = np.exp(-tau / settings.tau_scale)
 
     f, pts, rd, r = _frame(gray, xy, radius, settings)
-    cost = _min_pool(cost_image(gray, gamma=1.0), f)
+    cost_full = cost_image(gray, gamma=1.0)
+    cost = _min_pool(cost_full, f)
     ink0 = cost < 0.5
     filled = _fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
     enclosed = ndi.binary_fill_holes(ink0)
@@ -124,6 +139,7 @@ def pair_features(
         if free <= 1.0:
             feats[2:6] = 1.0
             feats[7:13] = 1.0
+            feats[22] = 1.0
         else:
             u = v / d
             a, b = pts[i] + u * rd[i], pts[j] - u * rd[j]
@@ -136,6 +152,10 @@ def pair_features(
                 s = [float(_sample(maps["band"], a + sign * o * r * normal, b + sign * o * r * normal, k).mean())
                      for sign in (1.0, -1.0)]
                 feats[7 + q], feats[10 + q] = max(s), min(s)
+            a0, b0 = a * f, b * f  # the same segment at the image's resolution, one sample a pixel
+            full = _sample(cost_full, a0, b0, max(4, int(free * f))) < 0.5
+            feats[21] = _interior_gaps(full) / max(free / max(r, 1e-9), 1.0)
+            feats[22] = float(full.mean())
         # other detections near the segment's interior
         others = np.setdiff1d(np.arange(n), [i, j])
         if len(others) and d > 0:
@@ -182,6 +202,9 @@ class LinkModel:
     """Boosted trees mapping :func:`pair_features` to the log-odds of a shared body."""
 
     trees: object  # mechrec.vision._verify.Trees
+    n_features: int = N_LINK_FEATURES
+    """How many of :data:`FEATURE_NAMES` (the first ones) the trees read: models
+    trained before a cue was added read fewer, and keep working."""
 
     def strengths(self, gray, xy, probability, radius) -> np.ndarray:
         """Symmetric (N, N) connection strengths in [0, 1] (probabilities), zero diagonal."""
@@ -189,19 +212,19 @@ class LinkModel:
         s = np.zeros((n, n))
         if n < 2:
             return s
-        z = self.trees.decision_function(pair_features(gray, xy, probability, radius))
+        z = self.trees.decision_function(pair_features(gray, xy, probability, radius)[:, :self.n_features])
         iu = np.triu_indices(n, 1)
         s[iu] = 1.0 / (1.0 + np.exp(-z))
         return s + s.T
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        return {**self.trees.to_arrays("link"), "link_features": np.array(N_LINK_FEATURES)}
+        return {**self.trees.to_arrays("link"), "link_features": np.array(self.n_features)}
 
     @classmethod
     def from_arrays(cls, z) -> LinkModel:
         from mechrec.vision._verify import Trees
 
-        return cls(Trees.from_arrays(z, "link"))
+        return cls(Trees.from_arrays(z, "link"), int(z["link_features"]))
 
 
 JOINT_CALIBRATION = (0.217, 5.612, -3.250)

@@ -170,8 +170,9 @@ def _load_links(z):
         return None
     from mechrec.vision._links import N_LINK_FEATURES, LinkModel
 
-    if int(z["link_features"]) != N_LINK_FEATURES:
-        raise ValueError(f"its connection model has {int(z['link_features'])} features, this mechrec {N_LINK_FEATURES}")
+    if not 0 < int(z["link_features"]) <= N_LINK_FEATURES:
+        raise ValueError(f"its connection model reads {int(z['link_features'])} features, "
+                         f"this mechrec knows {N_LINK_FEATURES}")
     return LinkModel.from_arrays(z)
 
 
