@@ -116,19 +116,24 @@ def test_dash_gaps_tell_a_dashed_line_from_a_drawn_link():
 
 
 def test_a_model_trained_on_fewer_cues_reads_only_those(tmp_path):
-    # The shipped model's trees predate the full-resolution cues (the last two).
-    model = default_model()
-    n = model.links.n_features
-    assert n < N_LINK_FEATURES
+    # A classifier from before the full-resolution cues (the last two) reads the first 21.
+    from mechrec.vision._links import LinkModel
+    from mechrec.vision._train_verifier import fit_trees
+
+    n = N_LINK_FEATURES - 2
     img, m = _rendered("four-bar", "schematic", seed=5)
-    s = model.links.strengths(img.gray, m.positions, np.ones(m.n_joints), img.radius)
     f = pair_features(img.gray, m.positions, np.ones(m.n_joints), img.radius)
-    z = model.links.trees.decision_function(f[:, :n])
+    rng = np.random.default_rng(0)
+    X = np.concatenate([f[:, :n], rng.normal(size=(40, n))])
+    old = LinkModel(fit_trees(X, np.arange(len(X)) % 2 == 0, LinkSettings(max_iter=5), 0), n)
+    s = old.strengths(img.gray, m.positions, np.ones(m.n_joints), img.radius)
     iu = np.triu_indices(m.n_joints, 1)
-    np.testing.assert_allclose(s[iu], 1.0 / (1.0 + np.exp(-z)))
-    # a file whose classifier reads more cues than this mechrec computes is refused
+    np.testing.assert_allclose(s[iu], 1.0 / (1.0 + np.exp(-old.trees.decision_function(f[:, :n]))))
+    model = dataclasses.replace(default_model(), links=old)
     path = tmp_path / "m.npz"
     model.save(path)
+    assert DetectorModel.load(path).links.n_features == n
+    # a file whose classifier reads more cues than this mechrec computes is refused
     z = dict(np.load(path))
     z["link_features"] = np.array(N_LINK_FEATURES + 1)
     np.savez(path, **z)
