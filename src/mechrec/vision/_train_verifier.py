@@ -59,7 +59,10 @@ class VerifierSettings:
     learning_rate: float = 0.1
     l2_regularization: float = 1.0
     radius_rule: str = "measured"
-    """How each figure's pin radius is found (:func:`mechrec.vision._verify.figure_radius`)."""
+    """How each figure's pin radius is found (:func:`mechrec.vision._verify.figure_radius`).
+    ``"measured"`` since session 8's models: on the held-out scan family it took the
+    detector's recall from 0.966 to 0.994 and ground accuracy from 0.893 to 0.925, and
+    cost 4-14 points of precision at > 0 on the trained families (``docs/detector/``)."""
 
 
 def _first_stage(gray: np.ndarray, model, threshold: float):

@@ -141,7 +141,8 @@ class Verifier:
     training images the joint trees did not see; None in models trained before it."""
     radius_rule: str = "typical"
     """How the figure's pin radius is found (:func:`figure_radius`): ``"measured"`` in
-    models trained since session 7, ``"typical"`` before."""
+    models trained with session 7's code or later (the shipped model since session 8),
+    ``"typical"`` in older files, which do not store it."""
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         out = {**self.joint.to_arrays("verifier_joint"), **self.ground.to_arrays("verifier_ground")}
