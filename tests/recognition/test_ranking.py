@@ -1,7 +1,7 @@
 import numpy as np
 
 from mechrec.model import Candidate, Joint, Mechanism, instantaneous_analysis, kutzbach
-from mechrec.recognition._ranking import detection_groups, likelihood_scores, rerank
+from mechrec.recognition._ranking import BODY_COST, detection_groups, likelihood_scores, rerank
 
 # Seven detections: a four-bar 0-1-2-3 (pivots 0, 3) and a dyad 4-5-6 (pivots 4, 6).
 XY = np.array([[0, 0], [20, 60], [90, 70], [100, 0], [200, 0], [230, 50], [260, 0]], float)
@@ -151,7 +151,9 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
         expected.append(by_hand(set(used), edges))
         genomes.append(encode(used, edges, n))
     np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn), expected, atol=1e-9)
-    np.testing.assert_allclose(likelihood_scores(cands, q, conn), expected, atol=1e-9)
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, body_cost=0.0), expected, atol=1e-9)
+    bodies = np.array([len(c.mechanism.bodies) for c in cands])
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn), np.array(expected) - BODY_COST * bodies, atol=1e-9)
 
 
 def test_joint_cap_keeps_two_confident_false_detections_from_outbidding_the_four_bar(monkeypatch):
@@ -173,3 +175,18 @@ def test_joint_cap_keeps_two_confident_false_detections_from_outbidding_the_four
     raw = genome_scores(np.array([truth, padded]), q, conn)
     assert raw[1] > raw[0]  # trusting 0.97 outright, leaving the false pair out costs more than a 0.0 edge
     assert capped[0] > capped[1]
+
+
+def test_of_two_hypotheses_the_evidence_scores_alike_the_one_with_fewer_bodies_ranks_first():
+    # held-out scan 0117 of mech130: two false detections 4, 5 (a point on a thin construction line,
+    # read at the cap) hang a dyad on the four-bar 0-1-2-3 with two weak edges.
+    q, conn = _evidence()
+    conn[2, 4] = conn[4, 2] = conn[4, 5] = conn[5, 4] = 0.35
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    with_dyad = _cand([(0, 1), (1, 2), (2, 3), (2, 4), (4, 5)], [0, 1, 2, 3, 4, 5])  # 5: a third pivot
+    assert len(with_dyad.mechanism.bodies) == len(four_bar.mechanism.bodies) + 2
+    assert kutzbach(with_dyad.mechanism) == 1 and not instantaneous_analysis(with_dyad.mechanism).immobile_bodies
+    s0 = likelihood_scores([four_bar, with_dyad], q, conn, body_cost=0.0)
+    assert 0 < s0[1] - s0[0] < 2 * BODY_COST  # the evidence alone takes the dyad in, by less than its prior
+    ranked = rerank([with_dyad, four_bar], q, conn)
+    assert [c.detection_indices for c in ranked] == [(0, 1, 2, 3), (0, 1, 2, 3, 4, 5)]

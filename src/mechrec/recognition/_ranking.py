@@ -51,6 +51,20 @@ one the cap changed no rank. On the held-out-scan split of ``mech130`` it took
 success / top-1 / top-3 / top-5 from 83.1 / 69.2 / 75.4 / 76.2 % to 82.3 / 72.3 /
 78.5 / 78.5 %; the ``mech130`` test split is unchanged (``docs/vision/``).
 
+A prior over mechanisms, ``BODY_COST`` = 0.5 for each moving body: of two
+hypotheses the evidence scores alike, the simpler one. On a drawing the detector was
+not trained on, two false detections (a point on a thin construction line, a letter)
+are read at the cap, 0.8, and with two mediocre edges they add a dyad to the true
+four-bar at almost no cost: an edge of strength 0.6 between two 0.8 detections is
+read as 0.48, a logit of -0.08, while each joint adds logit(0.8) = 1.4. Chosen on
+the validation set of ``docs/vision/`` (69 scans never seen by its detector, 3 runs
+an image): top-1 86.5 % without the prior, 87.4 % at 0.5 and at 1.0; on the
+held-out-scan split of ``mech130`` top-1 74.6 % → 78.5 % at both (0117 at rank 1 in
+every run, from 2) and the ``mech130`` test split's top-1 unchanged at 70.7 % (top-5
+80.0 → 81.3 %); success is unchanged on all three (it only reorders). A true
+eight-bar against a four-bar cut from it loses 2 for its four more bodies and gains
+the logits of its six more joints and of their edges.
+
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
 every hypothesis that leaves them out, and the best-scored candidate became the
@@ -74,6 +88,7 @@ from mechrec.model import instantaneous_analysis
 
 _EPS = 1e-3
 JOINT_CAP = 0.8
+BODY_COST = 0.5
 GROUP_THRESHOLD = 0.2
 OVERLAP_DEGREES = 3.0
 
@@ -99,12 +114,14 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
 
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
-                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None) -> np.ndarray:
+                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
+                      body_cost: float = BODY_COST) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
     probabilities in [0, 1] (the pipeline calibrates the SVM decision values);
-    :func:`genome_scores` of the candidates' genomes. ``ground_strength`` (N,), the
+    :func:`genome_scores` of the candidates' genomes, minus ``body_cost`` for each of
+    the candidate's moving bodies (:data:`BODY_COST`). ``ground_strength`` (N,), the
     ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ±ground_clip)``
     for each of the candidate's ground joints and subtracts it for each of its moving
     joints (tempered: the detector's log-odds are over-confident on kinds of drawing
@@ -116,6 +133,7 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     genomes = np.array([encode(c.detection_indices, [(c.detection_indices[a], c.detection_indices[b])
                                                      for a, b in c.edges], n) for c in candidates], bool)
     out = genome_scores(genomes.reshape(-1, genome_length(n)), joint_probability, connection_strength, groups=groups)
+    out -= body_cost * np.array([len(c.mechanism.bodies) for c in candidates], float)
     if ground_strength is not None:
         lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
         for k, cand in enumerate(candidates):
