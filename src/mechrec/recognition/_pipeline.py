@@ -9,7 +9,7 @@
    use more than a few spurious joints anyway).
 2. **Connections**: the probability that two detected joints share a rigid body,
    from the model's connection classifier (:mod:`mechrec.vision._links`: the
-   paper's normalised geodesic time among 21 cues of ink along and beside
+   paper's normalised geodesic time among 23 cues of ink along and beside
    the segment between them); for a model without one, or with
    ``learned_links=False``, the paper's normalised geodesic time mapped to [0, 1]
    (:func:`mechrec.vision.connection_strengths`).
@@ -19,7 +19,8 @@
    detector is confident (``ground_strength >= ground_threshold``); every other
    joint follows the graph rule of design.md (a joint on exactly one body is ground).
    The ranking weighs every candidate's ground joints against the detector's ground
-   strengths (:func:`mechrec.recognition._ranking.likelihood_scores`).
+   strengths, and charges a small prior cost for each moving body
+   (:func:`mechrec.recognition._ranking.likelihood_scores`).
 """
 
 from __future__ import annotations
