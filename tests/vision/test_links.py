@@ -117,6 +117,7 @@ def test_dash_gaps_tell_a_dashed_line_from_a_drawn_link():
 
 def test_a_model_trained_on_fewer_cues_reads_only_those(tmp_path):
     # A classifier from before the full-resolution cues (the last two) reads the first 21.
+    from mechrec.errors import InputError
     from mechrec.vision._links import LinkModel
     from mechrec.vision._train_verifier import fit_trees
 
@@ -137,5 +138,5 @@ def test_a_model_trained_on_fewer_cues_reads_only_those(tmp_path):
     z = dict(np.load(path))
     z["link_features"] = np.array(N_LINK_FEATURES + 1)
     np.savez(path, **z)
-    with pytest.raises(Exception, match="features"):
+    with pytest.raises(InputError, match="features"):
         DetectorModel.load(path)

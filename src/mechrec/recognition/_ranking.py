@@ -63,7 +63,9 @@ held-out-scan split of ``mech130`` top-1 74.6 % → 78.5 % at both (0117 at rank
 every run, from 2) and the ``mech130`` test split's top-1 unchanged at 70.7 % (top-5
 80.0 → 81.3 %); success is unchanged on all three (it only reorders). A true
 eight-bar against a four-bar cut from it loses 2 for its four more bodies and gains
-the logits of its six more joints and of their edges.
+the logits of its six more joints and of their edges. The prior enters the final
+ranking (:func:`likelihood_scores`), not :func:`genome_scores`, which the optimizer's
+archive calls on bare genomes whose bodies it would first have to find.
 
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges

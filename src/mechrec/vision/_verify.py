@@ -225,10 +225,11 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
     missed), ties going to the larger :func:`pin_extent` (a disc's centre). The
     median of the candidates' extents there is the radius (``r0`` when none has a
     round mark). No classifier is involved, so training describes its samples
-    exactly as detection does. On the 150 test figures of ``docs/detector/`` the
-    ratio to the drawn pin radius has a 10-90 % spread (log) of 0.31 on scans where
-    the typical radius has 0.83 (plates 0.29 against 0.45, schematics 0.35 against
-    0.61; colour and outline figures as before, 0.55 and 0.59).
+    exactly as detection does. On the 150 test figures of ``docs/detector/``, at the
+    shipped model's first-stage candidates, the ratio to the drawn pin radius has a
+    10-90 % spread (log) of 0.36 on scans where the typical radius has 0.85 (plates
+    0.27 against 0.56, schematics 0.34 against 0.62; colour 0.48 against 0.55, outline
+    0.52 against 0.49, where a bar's round end around the pin is taken for it).
     """
     top = np.argsort(-np.asarray(strength), kind="stable")[:N_CONTEXT]
     if not len(top):
