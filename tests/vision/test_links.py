@@ -58,6 +58,16 @@ def test_select_detections_keeps_the_most_probable_above_the_floor():
     assert len(keep) == 0 == len(prob)
 
 
+def test_select_detections_keeps_at_least_min_joints():
+    strength = np.array([12.0, 11.0, 0.5, -0.1, 0.4, -2.0])
+    assert list(select_detections(strength)[0]) == [0, 1]
+    keep, prob = select_detections(strength, min_joints=5)
+    assert list(keep) == [0, 1, 2, 4, 3] and prob[-1] < 0.08  # the most probable, however improbable
+    # never more than there are, nor than max_joints
+    assert len(select_detections(strength[:3], min_joints=5)[0]) == 3
+    assert len(select_detections(strength, min_joints=5, max_joints=4)[0]) == 4
+
+
 def test_image_pairs_label_pairs_of_matched_joints_by_body():
     img, m = _rendered("four-bar", "schematic", seed=5)
     X, y = image_pairs(img, default_model())

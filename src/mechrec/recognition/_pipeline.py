@@ -71,6 +71,13 @@ class RecognitionSettings:
     test split: 68.0 / 54.7 / 62.7 % at 0.08, 74.7 / 54.7 / 68.0 % at 0.04,
     72.0 / 45.3 / 65.3 % at 0.02; on the held-out-scan split 54.6 / 35.4 / 54.6 %,
     60.8 / 35.4 / 56.9 % and 60.8 / 33.8 / 56.9 %."""
+    min_joints: int = 5
+    """Keep at least this many detections (the most probable above ``detection_floor``),
+    however improbable: the smallest linkage has four joints, and a figure whose pivots
+    the detector reads faintly (a scan's small pins on hatched bases) would otherwise
+    offer the optimizer fewer. Held-out-scan split, 5 runs an image (session 8's
+    study-trained detector): success / top-1 / top-5 86.2 / 78.5 / 83.1 % at 0,
+    90.0 / 82.3 / 86.9 % at 5, 90.0 / 78.5 / 86.9 % at 6 (a false sixth outranks the truth once)."""
     learned_links: bool = True
     """Use the model's learned connection classifier (:mod:`mechrec.vision._links`)
     when it has one; otherwise, or when False, the paper's geodesic time (with the
@@ -148,7 +155,8 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     det = detect(image, model, min_strength=floor)
     calibration = settings.joint_calibration or model.joint_calibration
     keep, probability = select_detections(det.strength, calibration=calibration,
-                                          max_joints=settings.max_joints, min_probability=settings.min_probability)
+                                          max_joints=settings.max_joints, min_probability=settings.min_probability,
+                                          min_joints=settings.min_joints)
     xy, strength = det.xy[keep], det.strength[keep]
     gstrength, radius = det.ground_strength[keep], det.radius[keep]
     t1 = time.perf_counter()

@@ -257,16 +257,18 @@ def joint_probability(strength: np.ndarray, *, calibration=JOINT_CALIBRATION) ->
 
 
 def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,
-                      min_probability: float = 0.08) -> tuple[np.ndarray, np.ndarray]:
+                      min_probability: float = 0.08, min_joints: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Which detections reach the optimizer: indices (most probable first) and probabilities.
 
     The probability is :data:`JOINT_CALIBRATION`'s; at most ``max_joints`` detections
-    with probability at least ``min_probability`` are kept.
+    with probability at least ``min_probability`` are kept, and never fewer than
+    ``min_joints`` (the most probable, however improbable) while there are detections.
     """
     strength = np.asarray(strength, float)
     if not len(strength):
         return np.zeros(0, int), np.zeros(0)
     prob = joint_probability(strength, calibration=calibration)
-    keep = np.argsort(-prob, kind="stable")[:max_joints]
-    keep = keep[prob[keep] >= min_probability]
+    order = np.argsort(-prob, kind="stable")[:max_joints]
+    n = max(int(np.count_nonzero(prob[order] >= min_probability)), min(min_joints, len(order)))
+    keep = order[:n]
     return keep, prob[keep]

@@ -34,9 +34,10 @@ class LinkSettings:
     recognition (a first-stage-only model keeps the paper's 0)."""
     min_probability: float = 0.04
     max_joints: int = 14
+    min_joints: int = 5
     """Detections kept as context (lightened patches, joints in the way): the
-    ``max_joints`` most probable of those at least ``min_probability`` probable, as
-    recognition keeps them (``RecognitionSettings``)."""
+    ``max_joints`` most probable of those at least ``min_probability`` probable, and
+    never fewer than ``min_joints``, as recognition keeps them (``RecognitionSettings``)."""
     calibration: tuple[float, float, float] | None = None
     """The joint calibration that makes those probabilities (which also lighten the
     other joints' patches); None: the detector's own (``DetectorModel.joint_calibration``),
@@ -55,7 +56,8 @@ def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_d
     det = detect(img.gray, model, min_strength=settings.detection_floor if model.verifier is not None else 0.0,
                  normalized=True)
     keep, prob = select_detections(det.strength, calibration=settings.calibration or model.joint_calibration,
-                                   max_joints=settings.max_joints, min_probability=settings.min_probability)
+                                   max_joints=settings.max_joints, min_probability=settings.min_probability,
+                                   min_joints=settings.min_joints)
     xy, radius = det.xy[keep], det.radius[keep]
     match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
     true = np.nonzero(match >= 0)[0]
