@@ -202,8 +202,8 @@ def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: s
     lines = [f"# {title}", "",
              f"{n_img} test images × {runs} runs; detector: {trained}.", "",
              "A missed joint counts a true joint with no detection kept for the optimizer (the detector's "
-             f"maxima after the calibrated-probability filter and the {RecognitionSettings().max_joints}-joint "
-             "cap, within the match tolerance).", "",
+             f"maxima after the calibrated-probability filter, the {RecognitionSettings().max_joints}-joint "
+             f"cap and the {RecognitionSettings().min_joints}-joint minimum, within the match tolerance).", "",
              "| measure | mechrec | paper (Table 3) |", "|---|---|---|"]
     lines += [f"| {k} | {ours[k]} | {PAPER_TABLE3[k]} |" for k in PAPER_TABLE3]
     lines += ["", "## Per image", "",

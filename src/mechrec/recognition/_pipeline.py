@@ -4,9 +4,11 @@
 ``mechrec recognize`` and the web page call. Its stages:
 
 1. **Detection** (:func:`mechrec.vision.detect`): joints with strength, ground
-   strength and pin radius, in the input image's pixels. Detections are capped at
-   ``max_joints`` strongest (the genome grows as N², and the paper's method cannot
-   use more than a few spurious joints anyway).
+   strength and pin radius, in the input image's pixels. The model's calibration
+   turns each strength into the probability that it is a joint; the ``max_joints``
+   most probable above ``min_probability`` are kept (the genome grows as N², and
+   the paper's method cannot use more than a few spurious joints anyway), and never
+   fewer than ``min_joints``.
 2. **Connections**: the probability that two detected joints share a rigid body,
    from the model's connection classifier (:mod:`mechrec.vision._links`: the
    paper's normalised geodesic time among 23 cues of ink along and beside

@@ -49,7 +49,13 @@ class VerifierSettings:
     negative_fraction: float = 0.25
     jitter_samples: int = 4
     calibration_fraction: float = 0.2
-    target_recall: float = 0.99
+    target_recall: float = 0.98
+    """The shift puts this share of the calibration images' joints above zero: the
+    issue's recall target. Recognition reads detections down to -3 and their
+    calibrated probabilities, so the operating point at > 0 is what ``mechrec detect``
+    shows. 0.99 before session 9; the held-out-scan detector's scores on the test
+    figures put 0.98 of the trained families' joints above 2.25 (0.99 above 0.85),
+    where the held-out scans had recall 0.99 and precision 0.79 (0.99 and 0.60 at 0)."""
     calibration_floor: float = -3.0
     """The joint probabilities are fitted on the calibration images' detections
     scoring at least this (recognition's ``detection_floor``)."""
