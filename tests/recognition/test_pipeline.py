@@ -66,6 +66,21 @@ def test_end_to_end_on_a_bundled_example():
     assert rank is not None and rank <= 5
 
 
+def test_prepare_keeps_at_least_min_joints_detections(four_bar):
+    from mechrec.recognition._pipeline import prepare
+    from mechrec.vision import load_image
+
+    image = load_image(four_bar[0])
+    everything = prepare(image, settings=RecognitionSettings(max_joints=50, min_probability=0.0))
+    assert len(everything.xy) > 6
+    # no detection is probable enough: the min_joints most probable still reach the optimizer
+    for k in (0, 5, 6):
+        prep = prepare(image, settings=RecognitionSettings(min_probability=1.1, min_joints=k))
+        assert len(prep.xy) == k
+        assert np.all(prep.probability[:-1] >= prep.probability[1:])
+        np.testing.assert_array_equal(np.sort(prep.probability), np.sort(everything.probability)[::-1][:k][::-1])
+
+
 def test_same_seed_same_result(four_bar):
     path, _ = four_bar
     a = recognize_image(path, rng=3)
