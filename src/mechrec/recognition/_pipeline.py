@@ -43,21 +43,21 @@ from mechrec.model import (
     scaled_d_min,
 )
 from mechrec.recognition._ranking import rerank
-from mechrec.vision._links import select_detections
+from mechrec.vision._links import DETECTION_FLOOR, MAX_JOINTS, MIN_JOINTS, MIN_PROBABILITY, select_detections
 
 
 @dataclass(frozen=True)
 class RecognitionSettings:
     """Settings of the pipeline beyond the detector model and NSGA-II's Table 1."""
 
-    max_joints: int = 14
+    max_joints: int = MAX_JOINTS
     """Keep at most this many detections, most probable first. 14 since detections of
     another figure's fragment answer only for themselves in the ranking
     (:func:`mechrec.recognition._ranking.detection_groups`): an eight-bar's ten joints
     beside a fragment's four then all reach the optimizer. Held-out-scan split, 5 runs
     an image: success / top-1 / top-5 76.9 / 63.8 / 76.9 % at 12, 80.8 / 65.4 / 80.0 %
     at 14; the ``mech130`` test split 74.7 / 74.7 / 74.7 % at both."""
-    detection_floor: float = -3.0
+    detection_floor: float = DETECTION_FLOOR
     """Detections of a two-stage model scoring above this are candidates (the
     paper keeps maxima above 0). The calibrated probability and ``max_joints``
     decide which reach the optimizer; on the 115 training images of ``mech130``
@@ -67,13 +67,13 @@ class RecognitionSettings:
     joint_calibration: tuple[float, float, float] | None = None
     """Platt scaling of a detection into the probability that it is a joint; None:
     the model's own (``DetectorModel.joint_calibration``, fitted when it was trained)."""
-    min_probability: float = 0.04
+    min_probability: float = MIN_PROBABILITY
     """Detections less probable than this are dropped before the optimizer. With the
     connection classifier, 5 runs an image, success / top-1 / top-5 on the ``mech130``
     test split: 68.0 / 54.7 / 62.7 % at 0.08, 74.7 / 54.7 / 68.0 % at 0.04,
     72.0 / 45.3 / 65.3 % at 0.02; on the held-out-scan split 54.6 / 35.4 / 54.6 %,
     60.8 / 35.4 / 56.9 % and 60.8 / 33.8 / 56.9 %."""
-    min_joints: int = 5
+    min_joints: int = MIN_JOINTS
     """Keep at least this many detections (the most probable above ``detection_floor``),
     however improbable: the smallest linkage has four joints, and a figure whose pivots
     the detector reads faintly (a scan's small pins on hatched bases) would otherwise

@@ -256,6 +256,18 @@ def joint_probability(strength: np.ndarray, *, calibration=JOINT_CALIBRATION) ->
     return 1.0 / (1.0 + np.exp(-np.clip(a * x[:, 0] + b * x[:, 1] + c, -50.0, 50.0)))
 
 
+DETECTION_FLOOR = -3.0
+MAX_JOINTS = 14
+MIN_PROBABILITY = 0.04
+MIN_JOINTS = 5
+"""How recognition selects a two-stage model's detections, and so how the connection
+classifier's training and the calibration's fit must see them: the ones scoring at
+least ``DETECTION_FLOOR``, of those the ``MAX_JOINTS`` most probable with probability
+at least ``MIN_PROBABILITY``, and never fewer than ``MIN_JOINTS``. One definition for
+``RecognitionSettings``, ``LinkSettings`` and ``VerifierSettings``; the evidence for
+each value is in ``RecognitionSettings``' docstrings."""
+
+
 def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,
                       min_probability: float = 0.08, min_joints: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Which detections reach the optimizer: indices (most probable first) and probabilities.

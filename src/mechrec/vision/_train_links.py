@@ -17,7 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.vision._links import N_LINK_FEATURES, LinkModel, pair_features, select_detections
+from mechrec.vision._links import (
+    DETECTION_FLOOR,
+    MAX_JOINTS,
+    MIN_JOINTS,
+    MIN_PROBABILITY,
+    N_LINK_FEATURES,
+    LinkModel,
+    pair_features,
+    select_detections,
+)
 
 
 @dataclass(frozen=True)
@@ -29,12 +38,12 @@ class LinkSettings:
     max_depth: int | None = None
     learning_rate: float = 0.1
     l2_regularization: float = 1.0
-    detection_floor: float = -3.0
+    detection_floor: float = DETECTION_FLOOR
     """Detections of a two-stage model scoring above this are candidates, as in
     recognition (a first-stage-only model keeps the paper's 0)."""
-    min_probability: float = 0.04
-    max_joints: int = 14
-    min_joints: int = 5
+    min_probability: float = MIN_PROBABILITY
+    max_joints: int = MAX_JOINTS
+    min_joints: int = MIN_JOINTS
     """Detections kept as context (lightened patches, joints in the way): the
     ``max_joints`` most probable of those at least ``min_probability`` probable, and
     never fewer than ``min_joints``, as recognition keeps them (``RecognitionSettings``)."""

@@ -31,6 +31,7 @@ from mechrec.vision._features import (
     context_features,
     ground_features,
 )
+from mechrec.vision._links import DETECTION_FLOOR
 from mechrec.vision._verify import Trees, Verifier, figure_radius, grid, offsets_features, verify
 
 TRAIN_OFFSETS = np.concatenate([grid(2, 1.0), grid(1, 0.5)])
@@ -56,7 +57,7 @@ class VerifierSettings:
     shows. 0.99 before session 9; the held-out-scan detector's scores on the test
     figures put 0.98 of the trained families' joints above 2.25 (0.99 above 0.85),
     where the held-out scans had recall 0.99 and precision 0.79 (0.99 and 0.60 at 0)."""
-    calibration_floor: float = -3.0
+    calibration_floor: float = DETECTION_FLOOR
     """The joint probabilities are fitted on the calibration images' detections
     scoring at least this (recognition's ``detection_floor``)."""
     max_iter: int = 200
