@@ -55,8 +55,9 @@ class VerifierSettings:
     issue's recall target. Recognition reads detections down to -3 and their
     calibrated probabilities, so the operating point at > 0 is what ``mechrec detect``
     shows. 0.99 before session 9; the held-out-scan detector's scores on the test
-    figures put 0.98 of the trained families' joints above 2.25 (0.99 above 0.85),
-    where the held-out scans had recall 0.99 and precision 0.79 (0.99 and 0.60 at 0)."""
+    figures put 0.98 of the trained families' joints above 2.25 (0.99 above 0.85);
+    between 2.0 and 2.5 the held-out scans had recall 0.994-0.989 at precision
+    0.780-0.805 (0.994 and 0.598 at 0)."""
     calibration_floor: float = DETECTION_FLOOR
     """The joint probabilities are fitted on the calibration images' detections
     scoring at least this (recognition's ``detection_floor``)."""
