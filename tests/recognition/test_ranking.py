@@ -150,10 +150,36 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
         edges = {tuple(sorted((used[a], used[b]))) for a, b in c.edges}
         expected.append(by_hand(set(used), edges))
         genomes.append(encode(used, edges, n))
-    np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn), expected, atol=1e-9)
-    np.testing.assert_allclose(likelihood_scores(cands, q, conn, body_cost=0.0), expected, atol=1e-9)
+    np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn, mark_weight=0.0), expected, atol=1e-9)
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, body_cost=0.0, mark_weight=0.0), expected, atol=1e-9)
     bodies = np.array([len(c.mechanism.bodies) for c in cands])
-    np.testing.assert_allclose(likelihood_scores(cands, q, conn), np.array(expected) - BODY_COST * bodies, atol=1e-9)
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, mark_weight=0.0),
+                               np.array(expected) - BODY_COST * bodies, atol=1e-9)
+
+    def marks_by_hand(used, edges):  # each left-out detection of the touched groups: its best edge
+        live = [i for i in range(n) if groups[i] in {groups[u] for u in used}]
+        qc = [min(x, JOINT_CAP) for x in q]
+
+        def lg(i, k):
+            p = min(max(conn[i, k] * sqrt(qc[i] * qc[k]), 1e-3), 1 - 1e-3)
+            return log(p / (1 - p))
+        return sum(max([lg(k, a) + lg(k, b) for a, b in edges if lg(k, a) > 0 and lg(k, b) > 0], default=0.0)
+                   for k in live if k not in used)
+
+    # a mark: a detection left out of the first candidate, linked strongly to both ends of one of its edges
+    used0 = set(cands[0].detection_indices)
+    k = next(i for i in range(n) if i not in used0 and groups[i] == groups[cands[0].detection_indices[0]])
+    a, b = (cands[0].detection_indices[e] for e in cands[0].edges[0])
+    conn = conn.copy()
+    conn[k, [a, b]] = conn[[a, b], k] = 0.99
+    expected = [by_hand({int(d) for d in c.detection_indices},
+                        {tuple(sorted((c.detection_indices[a], c.detection_indices[b]))) for a, b in c.edges})
+                for c in cands]
+    marks = [marks_by_hand({int(d) for d in c.detection_indices},
+                           {tuple(sorted((c.detection_indices[a], c.detection_indices[b]))) for a, b in c.edges})
+             for c in cands]
+    assert marks[0] > 0  # the term is exercised
+    np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn), np.add(expected, marks), atol=1e-9)
 
 
 def test_joint_cap_keeps_two_confident_false_detections_from_outbidding_the_four_bar(monkeypatch):
@@ -190,3 +216,52 @@ def test_of_two_hypotheses_the_evidence_scores_alike_the_one_with_fewer_bodies_r
     assert 0 < s0[1] - s0[0] < 2 * BODY_COST  # the evidence alone takes the dyad in, by less than its prior
     ranked = rerank([with_dyad, four_bar], q, conn)
     assert [c.detection_indices for c in ranked] == [(0, 1, 2, 3), (0, 1, 2, 3, 4, 5)]
+
+
+def test_a_coupler_point_on_the_coupler_is_a_mark_on_that_body_not_the_joint_of_a_dyad():
+    # held-out scan 0114 of mech130 (its detector's own numbers): the four-bar 0-1-2-3 (pivots 0, 3),
+    # a traced coupler point 4 drawn as a dot with thin lines to both coupler joints 1 and 2, and a
+    # link number 5 on the line from 4 to 2. Reading 4 as a third pivot and 5 as a joint made a dyad
+    # 4-5-2 of those lines, a six-bar that explained the coupler point's strong pairs.
+    from mechrec.recognition._ranking import MARK_WEIGHT, mark_scores
+
+    q = np.array([0.98, 0.99, 0.99, 0.96, 0.90, 0.134])
+    conn = np.full((6, 6), 0.001)
+    for (i, j), c in {(0, 1): 1.0, (1, 2): 1.0, (2, 3): 0.998, (1, 4): 0.999, (2, 4): 0.774,
+                      (4, 5): 0.999, (2, 5): 1.0, (3, 5): 0.854}.items():
+        conn[i, j] = conn[j, i] = c
+    ground = np.array([3.1, -7.7, -7.6, 4.6, 3.4, -6.9])
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    six_bar = _cand([(0, 1), (1, 2), (2, 3), (4, 5), (2, 5)], [0, 1, 2, 3, 4, 5])
+    assert kutzbach(six_bar.mechanism) == 1 and not instantaneous_analysis(six_bar.mechanism).immobile_bodies
+    plain = likelihood_scores([four_bar, six_bar], q, conn, ground, mark_weight=0.0)
+    assert plain[1] > plain[0]  # without marks the dyad wins
+    assert MARK_WEIGHT > 0
+    ranked = rerank([six_bar, four_bar], q, conn, ground)
+    assert [c.detection_indices for c in ranked] == [(0, 1, 2, 3), (0, 1, 2, 3, 4, 5)]
+    # the mark is 4 on the coupler 1-2, with the logits of its two discounted pairs; 5 is too doubtful
+    # a detection for its pairs to be more likely than not
+    from mechrec.model import edge_pairs, encode
+    rows, cols = edge_pairs(6)
+    qc = np.minimum(q, 0.8)
+    pt = conn[rows, cols] * np.sqrt(qc[rows] * qc[cols])
+    g = np.array([encode([0, 1, 2, 3], [(0, 1), (1, 2), (2, 3)], 6)])
+    lg = lambda p: np.log(p / (1 - p))  # noqa: E731
+    expected = lg(0.999 * 0.8) + lg(0.774 * 0.8)
+    np.testing.assert_allclose(mark_scores(g, pt, 6), [expected])
+    assert mark_scores(np.array([encode(range(6), [(0, 1), (1, 2), (2, 3), (4, 5), (2, 5)], 6)]), pt, 6)[0] == 0.0
+
+
+def test_a_joint_the_evidence_reads_as_a_joint_stays_one_when_it_could_be_a_mark():
+    # a Watt six-bar: the ternary coupler 1-2-4 of the four-bar 0-1-2-3, whose third joint 4 also
+    # holds the dyad 4-5-6 (pivot 6). Leaving 4 out as a mark of the coupler explains its coupler
+    # pairs, but not its link to 5.
+    q, conn = _evidence()
+    for i, j in [(1, 4), (2, 4)]:
+        conn[i, j] = conn[j, i] = 0.99
+    six_bar = _cand([(0, 1), (1, 2), (2, 3), (1, 4), (2, 4), (4, 5), (5, 6)], list(range(7)))
+    four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
+    assert kutzbach(six_bar.mechanism) == 1
+    s = likelihood_scores([four_bar, six_bar], q, conn)
+    assert s[1] > s[0]
+    assert likelihood_scores([four_bar], q, conn)[0] > likelihood_scores([four_bar], q, conn, mark_weight=0.0)[0]

@@ -80,6 +80,25 @@ optimizer also proposes each candidate cut down to each group it spans,
 61.5 % before, 61.5 / 55.4 / 60.8 / 61.5 % with the groups in the ranking, 63.8 /
 53.8 / 63.1 / 63.8 % with the cut candidates too; the ``mech130`` test split is
 unchanged (74.7 / 68.0 / 68.0 / 69.3 %); a threshold of 0.1 gave the same.
+
+A body carries more than its joints: a traced coupler point drawn as a dot with
+thin lines to two joints of the coupler, a link's number or letter on its line. The
+detector reads such a mark as a joint with some probability, and the connection
+classifier its pairs with the body's joints as links, because they are drawn as
+lines of that body. A hypothesis that leaves the mark out paid for those strong
+pairs, while one that makes the mark a joint of a new dyad explained them: the
+four-bar with a coupler point became a six-bar. So a detection left out, whose pairs
+with both ends of one of the hypothesis's edges are more likely than not, is read as
+a mark on that body (:func:`mark_scores`, weight ``MARK_WEIGHT`` = 1): the two pairs
+are explained, their logits added as an edge's are, but not the detection's own,
+since it is no joint. Taking the mark in as a joint still gains that joint's logit,
+so where the evidence says joint it stays one; a true joint dropped this way leaves
+its other bodies' edges unexplained. On the held-out-scan split (5 runs an image,
+study-trained models) success / top-1 / top-3 / top-5 went from 88.5 / 80.8 / 85.4 /
+86.2 % to 88.5 / 84.6 / 85.4 / 87.7 % (0114 at rank 1 in every run, from 2); on the
+validation set (69 scans never seen by their detector, 3 runs) top-1 86.0 → 86.5 %
+(0237 at rank 1 in every run); on the ``mech130`` test split top-3 78.7 → 77.3 %
+(0041's one found run at rank 4, from 3), the rest unchanged.
 """
 
 from __future__ import annotations
@@ -93,6 +112,7 @@ JOINT_CAP = 0.8
 BODY_COST = 0.5
 GROUP_THRESHOLD = 0.2
 OVERLAP_DEGREES = 3.0
+MARK_WEIGHT = 1.0
 
 
 def _logit(p):
@@ -117,7 +137,7 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
                       ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
-                      body_cost: float = BODY_COST) -> np.ndarray:
+                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
@@ -134,7 +154,8 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     n = len(joint_probability)
     genomes = np.array([encode(c.detection_indices, [(c.detection_indices[a], c.detection_indices[b])
                                                      for a, b in c.edges], n) for c in candidates], bool)
-    out = genome_scores(genomes.reshape(-1, genome_length(n)), joint_probability, connection_strength, groups=groups)
+    out = genome_scores(genomes.reshape(-1, genome_length(n)), joint_probability, connection_strength, groups=groups,
+                        mark_weight=mark_weight)
     out -= body_cost * np.array([len(c.mechanism.bodies) for c in candidates], float)
     if ground_strength is not None:
         lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
@@ -144,14 +165,17 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     return out
 
 
-def genome_scores(genomes, joint_probability, connection_strength, *, groups=None) -> np.ndarray:
+def genome_scores(genomes, joint_probability, connection_strength, *, groups=None,
+                  mark_weight: float = MARK_WEIGHT) -> np.ndarray:
     """Log-likelihood of the detections under each hypothesis, without the ground term, (K,).
 
     A genome's first N bits are its active detections, the rest its edges in
     :func:`mechrec.model.edge_pairs` order (masked: no edge to an inactive joint).
     The baseline of the groups a genome touches (``groups``, default
     :func:`detection_groups`) is every joint false and every pair apart; each
-    active joint adds its logit, each edge its discounted pair's. Joint
+    active joint adds its logit, each edge its discounted pair's, and each detection
+    read as a mark on one of the genome's bodies ``mark_weight`` times the logits of
+    its two pairs with that body (:func:`mark_scores`, :data:`MARK_WEIGHT`). Joint
     probabilities are capped at :data:`JOINT_CAP`. Vectorised over
     genomes, so every feasible hypothesis the optimizer evaluated can be scored
     (``RecognitionSettings.archive``).
@@ -169,7 +193,36 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     touched = (g[:, :n].astype(float) @ (comp[:, None] == np.arange(comp.max() + 1)[None, :])) > 0
     live = touched[:, comp]  # (K, N): the detections of the groups each genome touches
     base = live @ np.log1p(-np.clip(q, _EPS, 1 - _EPS)) + (live[:, rows] & live[:, cols]) @ np.log1p(-pt)
-    return base + g[:, :n] @ _logit(q) + g[:, n:] @ _logit(pt)
+    out = base + g[:, :n] @ _logit(q) + g[:, n:] @ _logit(pt)
+    if mark_weight:
+        out += mark_weight * mark_scores(g, pt, n, live)
+    return out
+
+
+def mark_scores(genomes, pair_probability, n: int, live=None) -> np.ndarray:
+    """Evidence of the detections each genome explains as marks on its bodies, (K,).
+
+    A detection the genome leaves out, but whose pairs with both ends of one of its
+    edges are more likely than not (``pair_probability`` (E,), in
+    :func:`mechrec.model.edge_pairs` order), is read as a point drawn on that body:
+    those two pairs are explained, and the genome gains their logits, as if they were
+    edges, but not the detection's own (it is no joint). Each detection counts once,
+    with its best edge; only detections of ``live`` (K, N) count (default all).
+    """
+    from mechrec.model import edge_pairs
+
+    g = np.atleast_2d(np.asarray(genomes, bool))
+    rows, cols = edge_pairs(n)
+    lm = np.full((n, n), -np.inf)
+    lm[rows, cols] = lm[cols, rows] = _logit(pair_probability)
+    a, b = lm[:, rows].T, lm[:, cols].T  # (E, N): each detection's pair logits with an edge's two ends
+    val = np.where((a > 0) & (b > 0), a + b, 0.0)
+    edges = g[:, n:]
+    best = np.zeros((len(g), n))
+    for e in np.flatnonzero(edges.any(axis=0) & val.any(axis=1)):
+        best = np.where(edges[:, e:e + 1], np.maximum(best, val[e][None, :]), best)
+    free = ~g[:, :n] if live is None else ~g[:, :n] & live
+    return np.sum(best * free, axis=1)
 
 
 def min_body_angle(mechanism) -> float:
