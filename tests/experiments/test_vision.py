@@ -39,3 +39,48 @@ def test_table3_measures_on_hand_made_runs():
     assert t["top-5 accuracy"] == "37.5%"
     assert t["average time per joint"].startswith("0.200")
     assert t["average time per connection"].startswith("0.1000")
+
+
+def test_the_stage_that_loses_an_image_tells_search_from_ranking_by_the_truths_score():
+    from mechrec.experiments._vision import report_markdown
+
+    nan = float("nan")
+    frame = pd.DataFrame({
+        "image": ["A"] * 3 + ["B"] * 3 + ["C"] * 3 + ["D"] * 2,
+        "style": ["scan"] * 11, "topology": ["four-bar"] * 11, "n_detections": [6] * 11, "time_s": [1.0] * 11,
+        "rank": [1, -1, -1, 1, 3, 1, -1, 2, -1, 1, 1],
+        # A: the truth (2.0) beat what two runs found; B: a wrong hypothesis outscored it once;
+        # C: one run each way; D: always first
+        "truth_score": [2.0] * 3 + [1.0] * 3 + [0.5] * 3 + [nan] * 2,
+        "best_score": [2.0, 1.5, 0.3, 1.0, 1.2, 1.0, 0.2, 0.9, 0.7, 1.0, 1.0],
+    })
+    diagnosis = {"A": {"missed_joints": 0, "bad_true_edges": 0, "bad_false_pairs": 0},
+                 "B": {"missed_joints": 0, "bad_true_edges": 1, "bad_false_pairs": 0},
+                 "C": {"missed_joints": 0, "bad_true_edges": 0, "bad_false_pairs": 0}}
+    md = report_markdown(frame, diagnosis, title="t", trained="x")
+    stage = {line.split("|")[1].strip(): line.split("|")[-2].strip() for line in md.splitlines()
+             if line.startswith("| ") and line.split("|")[1].strip() in "ABCD"}
+    assert stage["A"] == "search (2 of 3 runs)"
+    assert stage["B"] == "ranking (1 of 3 runs); connections 1 true edges weak, 0 false pairs strong"
+    assert stage["C"] == "search (1 of 3 runs), ranking (2 of 3 runs)"
+    assert stage["D"] == "—"
+
+
+def test_truth_genome_maps_each_true_joint_to_its_detection_or_gives_none():
+    import numpy as np
+
+    from mechrec.experiments._vision import truth_genome
+    from mechrec.model import atlas, encode
+
+    truth = atlas()["four-bar"].mechanism(rng=0)
+
+    class Prep:  # detections: a stray one first, then the joints in reverse order, 2 px off
+        xy = np.vstack([[[5.0, 5.0]], truth.positions[::-1] + 2.0])
+
+    n = truth.n_joints
+    det = {i: n - i for i in range(n)}
+    expected = encode(sorted(det.values()), [(det[i], det[j]) for i, j in truth.edges], n + 1)
+    assert (truth_genome(Prep, truth) == expected).all()
+    Prep.xy = Prep.xy.copy()
+    Prep.xy[1] += 100.0  # one joint's detection moved away: that joint is missed
+    assert truth_genome(Prep, truth) is None

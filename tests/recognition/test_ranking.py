@@ -265,3 +265,25 @@ def test_a_joint_the_evidence_reads_as_a_joint_stays_one_when_it_could_be_a_mark
     s = likelihood_scores([four_bar, six_bar], q, conn)
     assert s[1] > s[0]
     assert likelihood_scores([four_bar], q, conn)[0] > likelihood_scores([four_bar], q, conn, mark_weight=0.0)[0]
+
+
+def test_hypothesis_scores_of_bare_genomes_are_the_candidates_likelihood_scores():
+    from mechrec.experiments import DetectionParams, parameterized_detections
+    from mechrec.model import atlas, encode
+    from mechrec.recognition._pipeline import Prepared, RecognitionSettings, optimize
+    from mechrec.recognition._ranking import hypothesis_scores
+
+    truth = atlas()["stephenson-ternary-ground"].mechanism(rng=0)
+    det = parameterized_detections(truth, DetectionParams(0.9, -0.2, 0.1, 0.1, -0.4, 0.1, 0.1), rng=1)
+    n = len(det.positions)
+    q = np.clip(det.joint_strength, 0.05, 0.95)
+    conn = det.connection_strength
+    ground = np.random.default_rng(0).normal(0, 4, n)
+    flags = ground > 5  # some joints flagged ground, as the pipeline's confident ground pivots
+    prep = Prepared(800, 600, det.positions, det.joint_strength, ground, np.full(n, 5.0), conn, q, flags, {})
+    cands = optimize(prep, settings=RecognitionSettings(top=None, climb=0), rng=0)
+    assert len(cands) > 3
+    genomes = np.array([encode(c.detection_indices, [(c.detection_indices[a], c.detection_indices[b])
+                                                     for a, b in c.edges], n) for c in cands])
+    np.testing.assert_allclose(hypothesis_scores(genomes, q, conn, ground, ground=flags),
+                               likelihood_scores(cands, q, conn, ground), atol=1e-9)

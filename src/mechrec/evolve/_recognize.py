@@ -91,12 +91,15 @@ def component_restrictions(genomes: np.ndarray, labels: np.ndarray) -> np.ndarra
 
 
 def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 1, rng=None, initial=None,
-             components=None, archive_scorer=None, archive_size: int = 0):
+             components=None, archive_scorer=None, archive_size: int = 0, climb_scorer=None, climb_starts: int = 0):
     """R independent NSGA-II runs, final populations merged and post-processed.
 
     With ``archive_scorer`` (a function of ``(K, L)`` canonical genomes returning
     ``(K,)`` scores, higher better) the ``archive_size`` best-scored feasible genomes
-    that the runs evaluated at any generation join the final populations.
+    that the runs evaluated at any generation join the final populations. With
+    ``climb_scorer`` (the same kind of function), the ``climb_starts`` best-scored
+    feasible hypotheses of the merged populations are climbed on it
+    (:func:`mechrec.evolve._local.climb`) and every hypothesis met joins them.
 
     Returns
     -------
@@ -122,6 +125,15 @@ def optimise(problem: Problem, *, settings: NSGA2Settings = TABLE1, runs: int = 
         if len(extra):
             pop = np.concatenate([pop, extra])  # rank_feasible canonicalises every row
             sat = np.concatenate([sat, constraints(extra, problem)])
+    if climb_scorer is not None and climb_starts > 0:
+        from mechrec.evolve._local import climb
+
+        feasible = np.unique(canonical(pop[sat.all(axis=1)], problem.n), axis=0)
+        if len(feasible):
+            starts = feasible[np.argsort(-np.asarray(climb_scorer(feasible), float), kind="stable")[:climb_starts]]
+            met = climb(starts, problem, climb_scorer)
+            pop = np.concatenate([pop, met])
+            sat = np.concatenate([sat, np.ones((len(met), sat.shape[1]), dtype=bool)])
     return rank_feasible(pop, problem, satisfied=sat)
 
 
@@ -140,6 +152,8 @@ def recognize(
     components=None,
     archive_scorer=None,
     archive_size: int = 0,
+    climb_scorer=None,
+    climb_starts: int = 0,
     rng=None,
 ) -> list[Candidate]:
     """Ranked mechanism hypotheses for a set of detections.
@@ -180,6 +194,11 @@ def recognize(
         generation are also candidates: a hypothesis the objectives dominate (a
         four-bar beside a linked fragment, say) survives to the ranking.
     archive_size : int
+    climb_scorer : callable, optional
+        Scores canonical genomes like ``archive_scorer`` (beyond the paper): the
+        ``climb_starts`` best-scored feasible hypotheses are climbed on it by local
+        search (:mod:`mechrec.evolve._local`), and those met are candidates too.
+    climb_starts : int
     rng : int, numpy.random.Generator or None
 
     Returns
@@ -192,5 +211,6 @@ def recognize(
     initial = evidence_seeds(joint_strength, connection_strength, leave_one_out=seed_leave_one_out) \
         if seed_population else None
     genomes, f = optimise(problem, settings=settings, runs=runs, rng=rng, initial=initial, components=components,
-                          archive_scorer=archive_scorer, archive_size=archive_size)
+                          archive_scorer=archive_scorer, archive_size=archive_size,
+                          climb_scorer=climb_scorer, climb_starts=climb_starts)
     return to_candidates(genomes, f, np.asarray(positions, float).reshape(-1, 2), ground=ground, limit=limit)

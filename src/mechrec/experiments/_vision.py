@@ -8,11 +8,18 @@ is diagnosed for the stage that loses it:
 
 * ``missed joint``: a true joint has no detection within the match tolerance
   (the method cannot recover from it, §4.3.3);
-* ``connections``: the detected true joints' connection strengths misclassify a
-  pair at 0.5 (a true edge below, or a false pair above);
-* ``optimizer``: detections and connections are right but NSGA-II never produced
-  the truth;
-* ``ranking``: the truth was among the candidates but not first.
+* ``search``: every true joint was detected and the truth scores higher on the
+  ranking's likelihood than the run's first candidate, but the optimizer (with its
+  local search) never met it: counted in runs;
+* ``ranking``: the run's first candidate scores at least as high as the truth would:
+  the evidence (detections, connections, ground strengths) prefers another
+  hypothesis, whether or not the truth was among the candidates; counted in runs;
+* with either, ``connections`` counts the detected true joints' pairs the
+  connection strengths misclassify at 0.5 (a true edge below, a false pair above).
+
+Results stored before the truth's score was recorded are diagnosed as before:
+``connections`` when a pair is misclassified, else ``optimizer`` (never found) or
+``ranking``.
 
 Tasks are (image, run) pairs run on Dask through :func:`run_tasks` with the
 Parquet store, so an interrupted study resumes. Detection and connections are
@@ -104,13 +111,45 @@ def run_batch(batch: list[dict]) -> list[dict]:
         t_opt = time.perf_counter() - t
         rank = first_match([c.mechanism for c in cands], truth)
         n = len(prep.xy)
+        best = cands[0].extra.get("score", np.nan) if cands else np.nan
         rows.append({
             "task_id": spec["task_id"], "image": spec["stem"], "run": spec["run"], "seed": spec["seed"],
             "style": spec["style"], "topology": spec["topology"], "n_detections": n,
             "n_candidates": len(cands), "rank": -1 if rank is None else int(rank),
             "time_s": t_prep + t_opt, "time_prepare_s": t_prep, "time_optimize_s": t_opt,
+            "truth_score": _truth_score(prep, truth), "best_score": float(best),
         })
     return rows
+
+
+def truth_genome(prep, truth):
+    """The true mechanism as a genome over the detections, or None when a true joint has no
+    detection within the match tolerance (each detection matched to one joint at most)."""
+    from scipy.optimize import linear_sum_assignment
+
+    from mechrec.model import encode, match_tolerance
+
+    if len(prep.xy) < truth.n_joints:
+        return None
+    d = np.hypot(*(truth.positions[:, None, :] - prep.xy[None, :, :]).transpose(2, 0, 1))
+    rows, cols = linear_sum_assignment(d)
+    if np.any(d[rows, cols] > match_tolerance(truth)):
+        return None
+    det = dict(zip(rows.tolist(), cols.tolist(), strict=True))
+    return encode([det[i] for i in range(truth.n_joints)], [(det[i], det[j]) for i, j in truth.edges], len(prep.xy))
+
+
+def _truth_score(prep, truth) -> float:
+    """The ranking's score of the truth on these detections (NaN when a joint was missed):
+    against the best candidate's, it tells a search that missed a better hypothesis from
+    evidence that prefers a wrong one."""
+    from mechrec.recognition._ranking import detection_groups, hypothesis_scores
+
+    g = truth_genome(prep, truth)
+    if g is None:
+        return float("nan")
+    return float(hypothesis_scores(g[None], prep.probability, prep.conn, prep.ground_strength, ground=prep.ground,
+                                   groups=detection_groups(prep.conn))[0])
 
 
 def diagnose(annotation, model_path) -> dict:
@@ -216,6 +255,19 @@ def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: s
             stage = "—"
         elif dg.get("missed_joints"):
             stage = f"missed joint ({dg['missed_joints']})"
+        elif "truth_score" in g and g["truth_score"].notna().all():
+            lost = r != 1
+            # the truth scored above the best candidate: the search missed it; else the evidence preferred another
+            missed = lost & ~(g["best_score"].to_numpy() >= g["truth_score"].to_numpy() - 1e-9)
+            parts = []
+            if missed.any():
+                parts.append(f"search ({missed.sum()} of {len(r)} runs)")
+            if (lost & ~missed).any():
+                parts.append(f"ranking ({(lost & ~missed).sum()} of {len(r)} runs)")
+            stage = ", ".join(parts)
+            if dg.get("bad_true_edges") or dg.get("bad_false_pairs"):
+                stage += (f"; connections {dg['bad_true_edges']} true edges weak, "
+                          f"{dg['bad_false_pairs']} false pairs strong")
         elif dg.get("bad_true_edges") or dg.get("bad_false_pairs"):
             stage = f"connections ({dg['bad_true_edges']} true edges weak, {dg['bad_false_pairs']} false pairs strong)"
         elif (r > 0).any():

@@ -103,6 +103,10 @@ class RecognitionSettings:
     """The best of every feasible hypothesis the optimizer evaluated, by the ranking's
     likelihood (without its ground term), that join the final population: this many
     (beyond the paper; 0 for none)."""
+    climb: int = 5
+    """The best this many feasible hypotheses (by the ranking's likelihood) are climbed
+    on it by local search, and every hypothesis met is a candidate too
+    (:mod:`mechrec.evolve._local`; beyond the paper; 0 for none)."""
     frame_edges: bool = False
     """Keep the paper's connection strengths between two confident ground pivots.
     The frame is implicit and never an edge (design.md), so by default they are
@@ -182,7 +186,7 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
 def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSettings(), rng=None) -> list[Candidate]:
     """NSGA-II, post-processing and ranking (stages 3 and 4)."""
     from mechrec.evolve import recognize as evolve_recognize
-    from mechrec.recognition._ranking import detection_groups, genome_scores
+    from mechrec.recognition._ranking import detection_groups, genome_scores, hypothesis_scores
 
     if len(prep.xy) < 4:
         return []
@@ -192,11 +196,16 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
     def scorer(genomes):
         return genome_scores(genomes, prep.probability, prep.conn, groups=groups)
 
+    def full_scorer(genomes):
+        return hypothesis_scores(genomes, prep.probability, prep.conn, prep.ground_strength, ground=prep.ground,
+                                 groups=groups)
+
     cands = evolve_recognize(prep.strength, prep.conn, prep.xy, d_min=scaled_d_min(prep.width, prep.height),
                              ground=prep.ground, runs=settings.runs, seed_population=settings.seed_population,
                              seed_leave_one_out=settings.seed_population,
                              components=groups,
                              archive_scorer=scorer if settings.archive else None, archive_size=settings.archive,
+                             climb_scorer=full_scorer if settings.climb else None, climb_starts=settings.climb,
                              rng=rng)
     cands = [_with_ground(c, prep.ground) for c in cands]
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,

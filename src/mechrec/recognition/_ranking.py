@@ -165,6 +165,33 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     return out
 
 
+def hypothesis_scores(genomes, joint_probability, connection_strength, ground_strength=None, *, ground=None,
+                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
+                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT) -> np.ndarray:
+    """:func:`likelihood_scores` of bare canonical genomes, (K,): the final ranking's score.
+
+    The bodies are the maximal cliques of each genome's edges and its ground joints
+    those flagged in ``ground`` (N,) bool or on one body only, as the candidates made
+    of them have (:func:`mechrec.evolve._postprocess.to_candidates`). Vectorised, so
+    the optimizer's local search can climb on it (:mod:`mechrec.evolve._local`).
+    """
+    from mechrec.evolve._objectives import masked_edges
+    from mechrec.model._genome import edge_bodies
+
+    g = np.atleast_2d(np.asarray(genomes, bool))
+    n = len(joint_probability)
+    out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    active, edges = masked_edges(g, n)
+    bodies = edge_bodies(edges, n)
+    out -= body_cost * bodies.n_bodies
+    if ground_strength is not None:
+        lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
+        flagged = np.zeros(n, bool) if ground is None else np.asarray(ground, bool)
+        on_frame = active & (bodies.counts > 0) & ((bodies.counts == 1) | flagged[None, :])
+        out += np.sum(np.where(on_frame, lg, -lg) * active, axis=1)
+    return out
+
+
 def genome_scores(genomes, joint_probability, connection_strength, *, groups=None,
                   mark_weight: float = MARK_WEIGHT) -> np.ndarray:
     """Log-likelihood of the detections under each hypothesis, without the ground term, (K,).
