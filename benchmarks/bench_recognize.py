@@ -7,6 +7,8 @@ optimize) on rendered 800x600 figures, the median wall time of the whole
 `mechrec recognize` command (start-up included), and the peak resident memory of
 the command on a 1500x1100 figure and on a 10000x8000 one (downscaled for
 detection), from /usr/bin/time -v when it exists, else resource.getrusage.
+Then the local search's cost: `optimize` on the same prepared detections with
+``RecognitionSettings(climb=0)`` and with the default, alternating, medians.
 """
 
 from __future__ import annotations
@@ -74,6 +76,27 @@ def main():
     huge = tmp / "10000.png"
     Image.fromarray(np.asarray(image)).resize((10000, 8000), Image.Resampling.NEAREST).save(huge)
     print(f"| 10000x8000 | {peak_rss_mb([sys.executable, '-m', 'mechrec', 'recognize', str(huge)]):.0f} |")
+    print()
+    local_search_table(args.repeats)
+
+
+def local_search_table(repeats: int) -> None:
+    from mechrec.recognition._pipeline import RecognitionSettings, optimize, prepare
+
+    default = RecognitionSettings()
+    print(f"| figure | detections | climb 0: optimize s | climb {default.climb}: optimize s | ratio |")
+    print("|---|---|---|---|---|")
+    for top, style, seed in FIGURES:
+        image, _ = render_example(top, style=style, rng=seed, width=800, height=600)
+        prep = prepare(np.asarray(image, np.float32) / 255.0)
+        times = {0: [], default.climb: []}
+        for k in range(repeats):
+            for climb in times:
+                t0 = time.perf_counter()
+                optimize(prep, settings=RecognitionSettings(climb=climb), rng=k)
+                times[climb].append(time.perf_counter() - t0)
+        a, b = (statistics.median(v) for v in times.values())
+        print(f"| {top} ({style}) | {len(prep.xy)} | {a:.3f} | {b:.3f} | {b / a:.2f} |")
 
 
 if __name__ == "__main__":

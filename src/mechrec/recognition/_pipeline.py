@@ -106,7 +106,11 @@ class RecognitionSettings:
     climb: int = 5
     """The best this many feasible hypotheses (by the ranking's likelihood) are climbed
     on it by local search, and every hypothesis met is a candidate too
-    (:mod:`mechrec.evolve._local`; beyond the paper; 0 for none)."""
+    (:mod:`mechrec.evolve._local`; beyond the paper; 0 for none). 5 runs an image,
+    success / top-1 / top-5: held-out-scan split of ``mech130`` 88.5 / 84.6 / 87.7 %
+    without, 91.5 / 87.7 / 90.8 % with 5 (0127's and 0129's eight-bars, whose truth
+    outscored what the runs that lost them found); the ``mech130`` test split 78.7 /
+    77.3 / 78.7 % and 81.3 / 77.3 / 81.3 %; 10 % to 15 % more optimizer time."""
     frame_edges: bool = False
     """Keep the paper's connection strengths between two confident ground pivots.
     The frame is implicit and never an edge (design.md), so by default they are
