@@ -65,7 +65,9 @@ every run, from 2) and the ``mech130`` test split's top-1 unchanged at 70.7 % (t
 eight-bar against a four-bar cut from it loses 2 for its four more bodies and gains
 the logits of its six more joints and of their edges. The prior enters the final
 ranking (:func:`likelihood_scores`), not :func:`genome_scores`, which the optimizer's
-archive calls on bare genomes whose bodies it would first have to find.
+archive calls on bare genomes whose bodies it would first have to find
+(:func:`hypothesis_scores` finds them: the optimizer's local search climbs on the
+final ranking's score).
 
 A page can hold more than the mechanism: a fragment of the neighbouring figure,
 pins and links of its own. Its joints are real, so the likelihood above charges
