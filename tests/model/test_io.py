@@ -129,3 +129,18 @@ def test_annotation_defaults():
     ann = Annotation(Mechanism((Joint(0, 0), Joint(5, 5)), [(0, 1)]))
     assert ann.to_dict() == {"joints": [{"x": 0, "y": 0, "ground": False}, {"x": 5, "y": 5, "ground": False}],
                              "bodies": [[0, 1]]}
+
+
+def test_write_json_gives_a_new_file_the_umask_mode_and_keeps_an_existing_files_mode(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        path = write_json(tmp_path / "new.json", {"a": 1})
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644  # not mkstemp's private 0600
+        os.chmod(path, 0o640)
+        write_json(path, {"a": 2})
+        assert stat.S_IMODE(path.stat().st_mode) == 0o640
+    finally:
+        os.umask(old)

@@ -331,6 +331,12 @@ def load_mechanism(path, *, candidate: int = 1) -> tuple[Mechanism, Annotation |
     return ann.mechanism, ann
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def write_json(path, data: Any, *, overwrite: bool = True) -> Path:
     """Write JSON atomically (a temporary file renamed into place).
 
@@ -346,6 +352,8 @@ def write_json(path, data: Any, *, overwrite: bool = True) -> Path:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=1, ensure_ascii=False, allow_nan=False)
             fh.write("\n")
+        # mkstemp makes the file private (0600); give it the mode a plain open() would
+        os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
