@@ -64,6 +64,24 @@ def test_the_stage_that_loses_an_image_tells_search_from_ranking_by_the_truths_s
     assert stage["B"] == "ranking (1 of 3 runs); connections 1 true edges weak, 0 false pairs strong"
     assert stage["C"] == "search (1 of 3 runs), ranking (2 of 3 runs)"
     assert stage["D"] == "—"
+    summary = md.split("## Where the runs are lost")[1].split("## Per image")[0]
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:5]] for line in summary.splitlines()
+            if line.startswith("| ") and not line.startswith("| stage")}
+    # search: A twice and C once, never found in all three; ranking: B once (found at 3), C twice (one never found)
+    assert rows["search"] == ["3", "3", "2"]
+    assert rows["ranking"] == ["3", "1", "2"]
+    assert rows["all"] == ["6 of 11", "4", "3"]
+    assert "detector" not in rows
+
+
+def test_a_run_of_an_image_with_a_missed_joint_is_lost_at_the_detector_and_old_stores_still_read():
+    from mechrec.experiments._vision import run_stages
+
+    runs = pd.DataFrame({"rank": [1, -1, 2]})
+    assert run_stages(runs, {"missed_joints": 1}).tolist() == ["", "detector", "detector"]
+    # no truth score recorded (a store from before): found but not first is ranking, never found optimizer
+    assert run_stages(runs, {}).tolist() == ["", "optimizer", "ranking"]
+    assert run_stages(runs, {"bad_false_pairs": 2}).tolist() == ["", "connections", "connections"]
 
 
 def test_truth_genome_maps_each_true_joint_to_its_detection_or_gives_none():

@@ -17,7 +17,9 @@ is diagnosed for the stage that loses it:
 * with either, ``connections`` counts the detected true joints' pairs the
   connection strengths misclassify at 0.5 (a true edge below, a false pair above).
 
-Results stored before the truth's score was recorded are diagnosed as before:
+The report sums the runs lost at each stage above the per-image table
+(:func:`run_stages`). Results stored before the truth's score was recorded are
+diagnosed as before:
 ``connections`` when a pair is misclassified, else ``optimizer`` (never found) or
 ``ranking``.
 
@@ -231,6 +233,36 @@ def table3(frame) -> dict[str, str]:
     }
 
 
+STAGES = ("detector", "search", "ranking", "connections", "optimizer")
+"""The stages a run can be lost at (:func:`run_stages`); the last two only for stores
+written before the truth's score was recorded."""
+
+
+def run_stages(runs, diagnosis: dict) -> np.ndarray:
+    """The stage that loses each run of one image, ``(R,)`` str ('' for a run whose
+    first candidate is the truth; see the module docstring).
+
+    ``runs`` are the image's result rows (``rank``, and ``truth_score`` and
+    ``best_score`` when recorded), ``diagnosis`` its :func:`diagnose` counts.
+    """
+    r = runs["rank"].to_numpy()
+    lost = r != 1
+    out = np.full(len(r), "", dtype=object)
+    if diagnosis.get("missed_joints"):
+        out[lost] = "detector"
+    elif "truth_score" in runs and runs["truth_score"].notna().all():
+        # the truth scored above the best candidate: the search missed it; else the evidence preferred another
+        missed = lost & ~(runs["best_score"].to_numpy() >= runs["truth_score"].to_numpy() - 1e-9)
+        out[missed] = "search"
+        out[lost & ~missed] = "ranking"
+    elif diagnosis.get("bad_true_edges") or diagnosis.get("bad_false_pairs"):
+        out[lost] = "connections"
+    else:
+        out[lost & (r > 0)] = "ranking"
+        out[lost & (r <= 0)] = "optimizer"
+    return out
+
+
 def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: str) -> str:
     """Table 3 beside the paper's values, then per-image results and diagnosis."""
     from mechrec.recognition._pipeline import RecognitionSettings
@@ -245,35 +277,38 @@ def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: s
              f"cap and the {RecognitionSettings().min_joints}-joint minimum, within the match tolerance).", "",
              "| measure | mechrec | paper (Table 3) |", "|---|---|---|"]
     lines += [f"| {k} | {ours[k]} | {PAPER_TABLE3[k]} |" for k in PAPER_TABLE3]
+    stages = {stem: run_stages(g, diagnosis.get(stem, {})) for stem, g in frame.groupby("image")}
+    lines += ["", "## Where the runs are lost", "",
+              "Each run whose first candidate is not the truth, by the stage that loses it (per image below).", "",
+              "| stage | runs not at rank 1 | of them never found | images |", "|---|---:|---:|---:|"]
+    every = np.concatenate(list(stages.values())) if stages else np.zeros(0, object)
+    found = {stem: g["rank"].to_numpy() > 0 for stem, g in frame.groupby("image")}
+    for name in STAGES:
+        lost = sum(int((st == name).sum()) for st in stages.values())
+        if lost:
+            never = sum(int(((st == name) & ~found[stem]).sum()) for stem, st in stages.items())
+            images = sum(1 for st in stages.values() if (st == name).any())
+            lines.append(f"| {name} | {lost} | {never} | {images} |")
+    lines.append(f"| all | {int((every != '').sum())} of {len(every)} | "
+                 f"{sum(int(((st != '') & ~found[stem]).sum()) for stem, st in stages.items())} | "
+                 f"{sum(1 for st in stages.values() if (st != '').any())} |")
     lines += ["", "## Per image", "",
               "| image | style | topology | detections | found | top-1 | median rank | stage that loses it |",
               "|---|---|---|---|---|---|---|---|"]
     for stem, g in frame.groupby("image"):
         r = g["rank"].to_numpy()
         dg = diagnosis.get(stem, {})
-        if (r == 1).all():
+        st = stages[stem]
+        if not (st != "").any():
             stage = "—"
         elif dg.get("missed_joints"):
             stage = f"missed joint ({dg['missed_joints']})"
-        elif "truth_score" in g and g["truth_score"].notna().all():
-            lost = r != 1
-            # the truth scored above the best candidate: the search missed it; else the evidence preferred another
-            missed = lost & ~(g["best_score"].to_numpy() >= g["truth_score"].to_numpy() - 1e-9)
-            parts = []
-            if missed.any():
-                parts.append(f"search ({missed.sum()} of {len(r)} runs)")
-            if (lost & ~missed).any():
-                parts.append(f"ranking ({(lost & ~missed).sum()} of {len(r)} runs)")
-            stage = ", ".join(parts)
-            if dg.get("bad_true_edges") or dg.get("bad_false_pairs"):
+        else:
+            stage = ", ".join(f"{name} ({int((st == name).sum())} of {len(r)} runs)" for name in STAGES
+                              if (st == name).any())
+            if (dg.get("bad_true_edges") or dg.get("bad_false_pairs")) and not (st == "connections").any():
                 stage += (f"; connections {dg['bad_true_edges']} true edges weak, "
                           f"{dg['bad_false_pairs']} false pairs strong")
-        elif dg.get("bad_true_edges") or dg.get("bad_false_pairs"):
-            stage = f"connections ({dg['bad_true_edges']} true edges weak, {dg['bad_false_pairs']} false pairs strong)"
-        elif (r > 0).any():
-            stage = "ranking" if (r != 1).any() and (r > 0).all() else "optimizer / ranking"
-        else:
-            stage = "optimizer"
         med = int(np.median(r[r > 0])) if (r > 0).any() else "—"
         lines.append(f"| {stem} | {g['style'].iloc[0]} | {g['topology'].iloc[0]} | {int(g['n_detections'].iloc[0])} "
                      f"| {100 * (r > 0).mean():.0f}% | {100 * (r == 1).mean():.0f}% | {med} | {stage} |")
