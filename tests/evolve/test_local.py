@@ -72,10 +72,10 @@ def test_a_climb_stops_where_no_neighbour_scores_higher_and_is_deterministic():
     a = climb(start[None], problem, scorer)
     b = climb(start[None], problem, scorer)
     assert (a == b).all()
-    last = a[-1] if len(a) else start
+    assert len(a)  # the start is no local best for these weights: the climb is exercised
+    last = a[-1]
     nb = neighbours(last, problem.n)
     nb = nb[constraints(nb, problem).all(axis=1)]
     assert not len(nb) or scorer(nb).max() <= scorer(last[None])[0] + 1e-9
-    if len(a):
-        assert np.all(np.diff(scorer(a)) > 0)  # each step better than the last
+    assert np.all(np.diff(scorer(a)) > 0)  # each step better than the last
     assert len(climb(start[None], problem, scorer, max_steps=0)) == 0

@@ -29,60 +29,49 @@ from mechrec.evolve._objectives import Problem, constraints
 from mechrec.model import edge_pairs
 
 
+def _edited(genome: np.ndarray, edits: list[tuple[list, list]]) -> np.ndarray:
+    """One copy of ``genome`` per edit ``(bits cleared, bits set)`` (disjoint), ``(len(edits), L)`` bool."""
+    out = np.repeat(genome[None], len(edits), axis=0)
+    for k, value in ((0, False), (1, True)):
+        rows = [row for row, edit in enumerate(edits) for _ in edit[k]]
+        out[rows, [b for edit in edits for b in edit[k]]] = value
+    return out
+
+
 def neighbours(genome: np.ndarray, n: int) -> np.ndarray:
     """Every neighbour of one canonical genome (see the module docstring), ``(M, L)`` bool."""
+    from itertools import combinations, product
+
     g = np.asarray(genome, bool)
     rows, cols = edge_pairs(n)
     active = g[:n]
     inner = np.flatnonzero(active[rows] & active[cols])  # pairs between active joints
     on = inner[g[n + inner]]
     off = inner[~g[n + inner]]
-    out = []
     flips = np.repeat(g[None], len(inner), axis=0)
     flips[np.arange(len(inner)), n + inner] ^= True
-    out.append(flips)
-    if len(on) and len(off):
-        a, b = np.meshgrid(on, off, indexing="ij")
-        moves = np.repeat(g[None], a.size, axis=0)
-        moves[np.arange(a.size), n + a.ravel()] = False
-        moves[np.arange(a.size), n + b.ravel()] = True
-        out.append(moves)
-    index = np.full((n, n), -1)
-    index[rows, cols] = index[cols, rows] = np.arange(len(rows))
+    a, b = np.meshgrid(on, off, indexing="ij")
+    moves = np.repeat(g[None], a.size, axis=0)
+    moves[np.arange(a.size), n + a.ravel()] = False
+    moves[np.arange(a.size), n + b.ravel()] = True
+    bit = np.full((n, n), -1)  # the genome bit of each pair's edge
+    bit[rows, cols] = bit[cols, rows] = n + np.arange(len(rows))
     adjacent = np.zeros((n, n), bool)
     adjacent[rows[on], cols[on]] = adjacent[cols[on], rows[on]] = True
-    free = np.flatnonzero(~active)
-    for j in np.flatnonzero(active):
-        mine = np.flatnonzero((rows == j) | (cols == j))
-        dropped = g.copy()
-        dropped[j] = False
-        dropped[n + mine] = False
-        out.append(dropped[None])
-        rest = np.flatnonzero(dropped[:n])
-        pairs = index[rest[:, None], rest[None, :]][np.triu_indices(len(rest), 1)]
-        pairs = pairs[~dropped[n + pairs]]
-        if len(pairs):  # dropped, and two of the others joined instead
-            h = np.repeat(dropped[None], len(pairs), axis=0)
-            h[np.arange(len(pairs)), n + pairs] = True
-            out.append(h)
-        partners = np.flatnonzero(adjacent[j])
-        for k in free:
-            h = dropped.copy()
-            h[k] = True
-            h[n + index[k, partners]] = True
-            out.append(h[None])
-    for e in on:  # edge (a, b) split by a new joint k that also joins a body of b at c
-        for a, b in ((rows[e], cols[e]), (cols[e], rows[e])):
-            for c in np.flatnonzero(adjacent[b]):
-                if c == a:
-                    continue
-                for k in free:
-                    h = g.copy()
-                    h[n + e] = False
-                    h[k] = True
-                    h[n + index[k, [a, b, c]]] = True
-                    out.append(h[None])
-    return np.concatenate(out) if out else np.zeros((0, len(g)), bool)
+    bit, adjacent = bit.tolist(), adjacent.tolist()
+    nbrs = [[k for k in range(n) if adjacent[j][k]] for j in range(n)]
+    free, used = np.flatnonzero(~active).tolist(), np.flatnonzero(active).tolist()
+    edits = []
+    for j in used:
+        gone = [j, *(bit[j][k] for k in nbrs[j])]  # joint j and its edges
+        edits.append((gone, []))
+        # dropped, and two of the others joined instead
+        edits += [(gone, [bit[p][q]]) for p, q in combinations([k for k in used if k != j], 2) if not adjacent[p][q]]
+        edits += [(gone, [k, *(bit[k][m] for m in nbrs[j])]) for k in free]  # replaced by k, taking its edges
+    for e, flip in product(on.tolist(), (False, True)):  # edge (a, b) split by a new joint k joining b's body at c
+        a_, b_ = (cols[e], rows[e]) if flip else (rows[e], cols[e])
+        edits += [([n + e], [k, bit[k][a_], bit[k][b_], bit[k][c]]) for c, k in product(nbrs[b_], free) if c != a_]
+    return np.concatenate([flips, moves, _edited(g, edits)])
 
 
 def climb(starts: np.ndarray, problem: Problem, scorer, *, max_steps: int = 20) -> np.ndarray:
