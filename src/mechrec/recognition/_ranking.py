@@ -156,14 +156,22 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     n = len(joint_probability)
     genomes = np.array([encode(c.detection_indices, [(c.detection_indices[a], c.detection_indices[b])
                                                      for a, b in c.edges], n) for c in candidates], bool)
-    out = genome_scores(genomes.reshape(-1, genome_length(n)), joint_probability, connection_strength, groups=groups,
-                        mark_weight=mark_weight)
-    out -= body_cost * np.array([len(c.mechanism.bodies) for c in candidates], float)
+    genomes = genomes.reshape(-1, genome_length(n))
+    on_frame = np.zeros((len(candidates), n), bool)
+    for k, cand in enumerate(candidates):
+        on_frame[k, list(cand.detection_indices)] = cand.mechanism.ground_mask()
+    out = genome_scores(genomes, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    return out + _prior_and_ground(np.array([len(c.mechanism.bodies) for c in candidates], float), genomes[:, :n],
+                                   on_frame, ground_strength, ground_weight, ground_clip, body_cost)
+
+
+def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float, clip: float, body_cost: float):
+    """The body prior and the tempered ground term of each hypothesis, (K,): ``-body_cost``
+    a moving body, ``weight * clip(g, ±clip)`` a ground joint and minus that a moving one."""
+    out = -body_cost * np.asarray(n_bodies, float)
     if ground_strength is not None:
-        lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
-        for k, cand in enumerate(candidates):
-            idx = np.asarray(cand.detection_indices, int)
-            out[k] += float(np.sum(np.where(cand.mechanism.ground_mask(), lg[idx], -lg[idx])))
+        lg = weight * np.clip(np.asarray(ground_strength, float), -clip, clip)
+        out = out + np.sum(np.where(on_frame, lg, -lg) * active, axis=1)
     return out
 
 
@@ -182,16 +190,13 @@ def hypothesis_scores(genomes, joint_probability, connection_strength, ground_st
 
     g = np.atleast_2d(np.asarray(genomes, bool))
     n = len(joint_probability)
-    out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
     active, edges = masked_edges(g, n)
     bodies = edge_bodies(edges, n)
-    out -= body_cost * bodies.n_bodies
-    if ground_strength is not None:
-        lg = ground_weight * np.clip(np.asarray(ground_strength, float), -ground_clip, ground_clip)
-        flagged = np.zeros(n, bool) if ground is None else np.asarray(ground, bool)
-        on_frame = active & (bodies.counts > 0) & ((bodies.counts == 1) | flagged[None, :])
-        out += np.sum(np.where(on_frame, lg, -lg) * active, axis=1)
-    return out
+    flagged = np.zeros(n, bool) if ground is None else np.asarray(ground, bool)
+    on_frame = active & (bodies.counts > 0) & ((bodies.counts == 1) | flagged[None, :])
+    out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    return out + _prior_and_ground(bodies.n_bodies, active, on_frame, ground_strength, ground_weight, ground_clip,
+                                   body_cost)
 
 
 def genome_scores(genomes, joint_probability, connection_strength, *, groups=None,
