@@ -124,20 +124,29 @@ def run_batch(batch: list[dict]) -> list[dict]:
     return rows
 
 
+def _detection_of(truth, xy) -> dict[int, int]:
+    """Each true joint's detection (Hungarian on distance, within the match tolerance);
+    joints without one are left out."""
+    from scipy.optimize import linear_sum_assignment
+
+    from mechrec.model import match_tolerance
+
+    if not len(xy):
+        return {}
+    d = np.hypot(*(truth.positions[:, None, :] - np.asarray(xy)[None, :, :]).transpose(2, 0, 1))
+    rows, cols = linear_sum_assignment(d)
+    tol = match_tolerance(truth)
+    return {int(r): int(c) for r, c in zip(rows, cols, strict=True) if d[r, c] <= tol}
+
+
 def truth_genome(prep, truth):
     """The true mechanism as a genome over the detections, or None when a true joint has no
     detection within the match tolerance (each detection matched to one joint at most)."""
-    from scipy.optimize import linear_sum_assignment
+    from mechrec.model import encode
 
-    from mechrec.model import encode, match_tolerance
-
-    if len(prep.xy) < truth.n_joints:
+    det = _detection_of(truth, prep.xy)
+    if len(det) < truth.n_joints:
         return None
-    d = np.hypot(*(truth.positions[:, None, :] - prep.xy[None, :, :]).transpose(2, 0, 1))
-    rows, cols = linear_sum_assignment(d)
-    if np.any(d[rows, cols] > match_tolerance(truth)):
-        return None
-    det = dict(zip(rows.tolist(), cols.tolist(), strict=True))
     return encode([det[i] for i in range(truth.n_joints)], [(det[i], det[j]) for i, j in truth.edges], len(prep.xy))
 
 
@@ -156,25 +165,15 @@ def _truth_score(prep, truth) -> float:
 
 def diagnose(annotation, model_path) -> dict:
     """Which stage loses an image: detections and connections against the truth."""
-    from mechrec.model import load_annotation, match_tolerance
+    from mechrec.model import load_annotation
 
     ann = load_annotation(annotation)
     truth = ann.mechanism
     image_path = Path(annotation).parent / (ann.image or f"{Path(annotation).stem}.png")
     prep, _ = _prepared(str(image_path), str(model_path))
-    tol = match_tolerance(truth)
-    out = {"missed_joints": 0, "false_detections": 0, "bad_true_edges": 0, "bad_false_pairs": 0}
-    if len(prep.xy) == 0:
-        out["missed_joints"] = truth.n_joints
-        return out
-    d = np.hypot(*(truth.positions[:, None, :] - prep.xy[None, :, :]).transpose(2, 0, 1))
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(d)
-    ok = d[rows, cols] <= tol
-    out["missed_joints"] = int(truth.n_joints - ok.sum())
-    out["false_detections"] = int(len(prep.xy) - ok.sum())
-    det_of = {int(r): int(c) for r, c, good in zip(rows, cols, ok, strict=True) if good}
+    det_of = _detection_of(truth, prep.xy)
+    out = {"missed_joints": truth.n_joints - len(det_of), "false_detections": len(prep.xy) - len(det_of),
+           "bad_true_edges": 0, "bad_false_pairs": 0}
     edges = set(truth.edges)
     for i in range(truth.n_joints):
         for j in range(i + 1, truth.n_joints):
@@ -281,17 +280,16 @@ def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: s
     lines += ["", "## Where the runs are lost", "",
               "Each run whose first candidate is not the truth, by the stage that loses it (per image below).", "",
               "| stage | runs not at rank 1 | of them never found | images |", "|---|---:|---:|---:|"]
-    every = np.concatenate(list(stages.values())) if stages else np.zeros(0, object)
-    found = {stem: g["rank"].to_numpy() > 0 for stem, g in frame.groupby("image")}
-    for name in STAGES:
-        lost = sum(int((st == name).sum()) for st in stages.values())
-        if lost:
-            never = sum(int(((st == name) & ~found[stem]).sum()) for stem, st in stages.items())
-            images = sum(1 for st in stages.values() if (st == name).any())
-            lines.append(f"| {name} | {lost} | {never} | {images} |")
-    lines.append(f"| all | {int((every != '').sum())} of {len(every)} | "
-                 f"{sum(int(((st != '') & ~found[stem]).sum()) for stem, st in stages.items())} | "
-                 f"{sum(1 for st in stages.values() if (st != '').any())} |")
+    import pandas as pd
+
+    runs_of = pd.concat([pd.DataFrame({"image": stem, "stage": stages[stem], "found": g["rank"].to_numpy() > 0})
+                         for stem, g in frame.groupby("image")]) if len(frame) else \
+        pd.DataFrame({"image": [], "stage": [], "found": np.zeros(0, bool)})
+    lost_runs = runs_of[runs_of["stage"] != ""]
+    for name, rows in [*((n, lost_runs[lost_runs["stage"] == n]) for n in STAGES), ("all", lost_runs)]:
+        if len(rows) or name == "all":
+            count = f"{len(rows)} of {len(runs_of)}" if name == "all" else f"{len(rows)}"
+            lines.append(f"| {name} | {count} | {int((~rows['found']).sum())} | {rows['image'].nunique()} |")
     lines += ["", "## Per image", "",
               "| image | style | topology | detections | found | top-1 | median rank | stage that loses it |",
               "|---|---|---|---|---|---|---|---|"]
