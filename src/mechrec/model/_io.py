@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -331,12 +331,6 @@ def load_mechanism(path, *, candidate: int = 1) -> tuple[Mechanism, Annotation |
     return ann.mechanism, ann
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def write_json(path, data: Any, *, overwrite: bool = True) -> Path:
     """Write JSON atomically (a temporary file renamed into place).
 
@@ -347,13 +341,15 @@ def write_json(path, data: Any, *, overwrite: bool = True) -> Path:
         raise InputError("exists already (will not overwrite)", path=path)
     if path.parent and not path.parent.exists():
         raise InputError(f"folder {path.parent} does not exist", path=path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    # created as a plain open() would (0666 less the umask; mkstemp's are private, 0600)
+    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=1, ensure_ascii=False, allow_nan=False)
             fh.write("\n")
-        # mkstemp makes the file private (0600); give it the mode a plain open() would
-        os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask())
+        if path.exists():  # a replaced file keeps its mode
+            os.chmod(tmp, path.stat().st_mode & 0o777)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
