@@ -110,7 +110,7 @@ class RecognitionSettings:
     success / top-1 / top-5: held-out-scan split of ``mech130`` 88.5 / 84.6 / 87.7 %
     without, 91.5 / 87.7 / 90.8 % with 5 (0127's and 0129's eight-bars, whose truth
     outscored what the runs that lost them found); the ``mech130`` test split 78.7 /
-    77.3 / 78.7 % and 81.3 / 77.3 / 81.3 %; 16 % to 23 % more optimizer time
+    77.3 / 78.7 % and 81.3 / 77.3 / 81.3 %; 14 % to 23 % more optimizer time
     (``benchmarks/bench_recognize.py``)."""
     frame_edges: bool = False
     """Keep the paper's connection strengths between two confident ground pivots.
