@@ -5,7 +5,8 @@ Prints medians over repeats, measured side by side in one run:
     (same features) on one 800x600 image;
   * ``detect`` on an 800x600 figure: every pyramid level (pins of 3-15 px), dense
     correlation scoring, resampling, mean shift and ground strengths, with and
-    without the second stage (re-centring and verifying the candidates);
+    without the second stage (re-centring and verifying the candidates), and the
+    second stage without the coarse-level candidates' extra starts (its ratio);
   * per-window scoring (HOG of every window) for a sample of windows, extrapolated
     to the dense grid of the same pyramid, to show what the correlation saves.
 
@@ -15,6 +16,7 @@ Prints medians over repeats, measured side by side in one run:
 from __future__ import annotations
 
 import argparse
+import contextlib
 
 import numpy as np
 from _timing import median_time
@@ -24,6 +26,19 @@ def warm_median(fn, repeats):
     """Median of ``repeats`` timed calls after one untimed warm-up call."""
     fn()
     return median_time(fn, repeats)
+
+
+@contextlib.contextmanager
+def no_extra_starts():
+    """The second stage without the coarse-level candidates' extra starts (as before session 11)."""
+    import mechrec.vision._verify as verify
+
+    saved = verify.SEED_LEVELS
+    verify.SEED_LEVELS = np.inf
+    try:
+        yield
+    finally:
+        verify.SEED_LEVELS = saved
 
 
 def figure(path):
@@ -73,9 +88,13 @@ def main(argv=None):
     t_one = warm_median(lambda: detect(image, model, second_stage=False), args.repeats)
     t_det = warm_median(lambda: detect(image, model), args.repeats)
     n_one, n_det = len(detect(image, model, second_stage=False)), len(detect(image, model))
+    with no_extra_starts():
+        t_own = warm_median(lambda: detect(image, model), args.repeats)
+        n_own = len(detect(image, model))
     rows.append(("pyramid scoring only (all levels)", t_pyr, None))
     rows.append((f"detect, first stage only ({n_one} joints)", t_one, None))
-    rows.append((f"detect, both stages ({n_det} joints)", t_det, None))
+    rows.append((f"detect, both stages, candidates' own starts only ({n_own} joints)", t_own, None))
+    rows.append((f"detect, both stages ({n_det} joints)", t_det, t_own / t_det))
     # per-window HOG for a sample of windows, extrapolated to every grid point of every level
     n_windows = 0
     for s in pyramid_scales(cfg.radius, cfg.min_radius, cfg.max_radius, cfg.scale_step):
@@ -87,9 +106,9 @@ def main(argv=None):
     t_win = warm_median(lambda: [window_features(level, int(y), int(x), cfg.window, cfg.hog) @ wts for y, x in pts],
                         3) / len(pts)
     rows.append((f"per-window HOG, {n_windows} windows (extrapolated)", t_win * n_windows, None))
-    print(f"{'what':58s} {'median s':>10s} {'speed-up':>9s}")
+    print(f"{'what':72s} {'median s':>10s} {'speed-up':>9s}")
     for name, t, ratio in rows:
-        print(f"{name:58s} {t:10.4f} {'' if ratio is None else f'{ratio:8.1f}x':>9s}")
+        print(f"{name:72s} {t:10.4f} {'' if ratio is None else f'{ratio:8.2f}x':>9s}")
     print(f"dense detection is {t_win * n_windows / t_det:.0f}x faster than scoring each window's own HOG")
 
 

@@ -80,3 +80,31 @@ def test_recognition_never_imports_scikit_learn():
             "assert v.HOGLinearSVM.__name__ == 'HOGLinearSVM' and 'sklearn' in sys.modules\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+
+
+def test_the_two_most_ground_like_joints_are_ground_unless_far_below_zero():
+    from mechrec.vision import ground_pivots
+
+    strength = np.array([5.0, 4.0, 3.0, 2.0, -1.0])
+    # one confident pivot; the doubted second (-2.5) is among the two most ground-like joints
+    g = np.array([-8.0, 3.0, -2.5, -6.0, 9.0])
+    assert ground_pivots(strength, g).tolist() == [False, True, True, False, True]
+    # a joint of strength <= 0 takes part only by its own ground strength, and is not ranked
+    assert ground_pivots(strength, np.array([-8.0, -2.0, -7.0, -6.0, -1.0])).tolist() == [False, True, False, False,
+                                                                                          False]
+    # below the floor the rule leaves them moving; a figure's third pivot needs its own evidence
+    assert not ground_pivots(strength, np.array([-8.0, -3.5, -4.0, -6.0, -9.0])).any()
+    assert ground_pivots(strength, np.array([1.0, 2.0, -1.0, -6.0, -9.0])).tolist() == [True, True, False, False,
+                                                                                        False]
+    assert ground_pivots(np.zeros(0), np.zeros(0)).shape == (0,)
+
+
+def test_detections_report_the_ground_classification_in_their_json(drawn_set, make_four_bar):
+    _, model = drawn_set
+    rgb, truth = make_four_bar(np.random.default_rng(21), radius=5.0)
+    det = detect(rgb, model)
+    assert [item["ground"] for item in det.to_dict()["joints"]] == det.ground.tolist()
+    m = greedy_match(det.xy, det.strength, truth.joints, tolerance(truth.joints))
+    ok = m >= 0
+    assert (det.ground[ok] == truth.ground[m[ok]]).mean() >= (
+        (det.ground_strength[ok] > 0) == truth.ground[m[ok]]).mean()

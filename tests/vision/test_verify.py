@@ -219,6 +219,21 @@ def test_measured_radius_recovers_the_drawn_pins_from_a_wrong_level_radius(drawe
         figure_radius("largest", gray, off, strength, levels)
 
 
+def test_a_point_inside_a_stroke_is_not_taken_for_a_pin_from_half_the_level_radius(drawer):
+    from mechrec.vision._verify import figure_radius
+
+    gray, _ = _pin_image(drawer, radius=5.0)
+    # the shipped first stage's eight strongest candidates on this drawing: three near the pins,
+    # five on the links and the ground symbols
+    xy = np.array([[161.2, 59.7], [240.1, 119.8], [78.5, 119.8], [76.8, 129.9], [245.5, 130.3], [89.5, 133.5],
+                   [234.3, 133.5], [69.5, 126.6]])
+    strength = np.array([0.84, 0.58, 0.49, 0.37, 0.36, 0.25, 0.12, 0.02])
+    levels = np.array([6.0, 6.0, 6.0, 4.04, 4.24, 4.04, 4.04, 6.0])
+    outer = 5.0 + 1.2
+    assert figure_radius("measured-half", gray, xy, strength, levels) == pytest.approx(outer, rel=0.15)
+    assert figure_radius("measured", gray, xy, strength, levels) < 0.5 * outer  # from a third: a stroke's inside
+
+
 def test_measured_radius_falls_back_to_the_level_radius_without_a_round_mark():
     from mechrec.vision._verify import measured_radius
 
@@ -229,11 +244,60 @@ def test_measured_radius_falls_back_to_the_level_radius_without_a_round_mark():
 
 def test_the_radius_rule_survives_a_round_trip_and_older_models_read_as_typical(tmp_path):
     model = default_model()
-    measured = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, radius_rule="measured"))
-    assert DetectorModel.load(measured.save(tmp_path / "m.npz")).verifier.radius_rule == "measured"
+    for rule in ("measured", "measured-half"):
+        measured = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, radius_rule=rule))
+        assert DetectorModel.load(measured.save(tmp_path / "m.npz")).verifier.radius_rule == rule
     path = dataclasses.replace(model, verifier=dataclasses.replace(model.verifier, radius_rule="typical")).save(
         tmp_path / "t.npz")
     with np.load(path, allow_pickle=False) as z:  # a model file written before the rule existed
         arrays = {k: z[k] for k in z.files if k != "verifier_radius_rule"}
     np.savez(tmp_path / "old.npz", **arrays)
     assert DetectorModel.load(tmp_path / "old.npz").verifier.radius_rule == "typical"
+
+
+def test_coarse_level_candidates_get_extra_starts_across_their_window():
+    from mechrec.vision._verify import seeds
+
+    xy = np.array([[100.0, 100.0], [200.0, 50.0]])
+    start, owner = seeds(xy, np.array([17.0, 6.0]), 5.0)  # 17 > 1.5 x 5; 6 is not
+    np.testing.assert_array_equal(start[:2], xy)  # the candidates' own starts come first, in order
+    assert owner[:2].tolist() == [0, 1] and (owner[2:] == 0).all()
+    extra = start[2:] - xy[0]
+    assert len(extra) == 24 and not (extra == 0).all(axis=1).any()  # ceil((17 - 5) / 10) = 2 a side: 5 x 5 - 1
+    assert np.abs(extra).max() == 20.0 and set(np.unique(extra)) == {-20.0, -10.0, 0.0, 10.0, 20.0}
+    s, o = seeds(xy, np.array([6.0, 6.0]), 5.0)
+    assert len(s) == 2 and o.tolist() == [0, 1]
+
+
+def test_an_extra_start_is_kept_only_where_it_beats_the_own_results_near_it():
+    from mechrec.vision._verify import _with_extra
+
+    # own results at 0 and 1; extras of candidate 0 at 2, 3 (best of the two kept), of candidate 1 at 4
+    xy = np.array([[0.0, 0.0], [100.0, 0.0], [10.0, 0.0], [12.0, 0.0], [110.0, 0.0]])
+    score = np.array([2.0, 5.0, 1.0, 3.0, 4.0])
+    owner = np.array([0, 1, 0, 0, 1])
+    ctx = np.arange(5.0)[:, None]
+    out = _with_extra(xy, score, np.full(5, 5.0), ctx, owner, 2, 5.0)
+    # 3 beats own 0 (12 px <= 15) and is kept; 4 is weaker than own 1 within 15 px and is dropped
+    assert out[1].tolist() == [2.0, 5.0, 3.0] and out[3][:, 0].tolist() == [0.0, 1.0, 3.0]
+    far = _with_extra(xy * [2, 1], score, np.full(5, 5.0), ctx, owner, 2, 5.0)
+    assert far[1].tolist() == [2.0, 5.0, 3.0, 4.0]  # beyond 3 radii every best extra is kept
+
+
+def test_a_pin_beyond_the_recentring_reach_of_a_coarse_candidate_is_found(drawer, monkeypatch):
+    import mechrec.vision._verify as verify_module
+
+    gray, joints = _pin_image(drawer, radius=5.0)
+    model = default_model()
+    # one first-stage candidate, found at a coarse level, 12 px below the middle pin (as on a ground symbol)
+    cand = joints[1:2] + [2.0, 12.0]
+
+    def found():
+        xy, score, _, _ = verify_module.verify(gray, cand, np.array([1.0]), np.array([17.0]), model.verifier,
+                                               lambda at: np.zeros(len(at)))
+        d = np.hypot(*(xy - joints[1]).T)
+        return bool(((d <= 3.0) & (score > 0)).any())
+
+    assert found()
+    monkeypatch.setattr(verify_module, "SEED_LEVELS", np.inf)  # without the extra starts it is not
+    assert not found()

@@ -3,7 +3,7 @@ mean-shift maxima, ground-pivot strengths, training and the shipped model."""
 
 from mechrec.vision._connections import ConnectionSettings, connection_strengths, geodesic_times, line_coverage
 from mechrec.vision._dense import Level, pyramid_scales, resample, score_level, score_map
-from mechrec.vision._detect import HeatMap, JointDetections, combine, detect, mean_shift_maxima, pyramid
+from mechrec.vision._detect import HeatMap, JointDetections, combine, detect, ground_pivots, mean_shift_maxima, pyramid
 from mechrec.vision._hog import HOGParams, crop, hog_map, patch_features, window_features
 from mechrec.vision._image import MIN_SIDE, ink_gray, load_image, load_image_scaled, paper_normalize, rescale
 from mechrec.vision._model import MODEL_FORMAT, DetectorConfig, DetectorModel, default_model, default_model_path
@@ -40,6 +40,7 @@ __all__ = [
     "default_model_path",
     "detect",
     "geodesic_times",
+    "ground_pivots",
     "hard_negatives",
     "hog_map",
     "ink_gray",

@@ -59,15 +59,49 @@ class JointDetections:
     def __len__(self) -> int:
         return len(self.strength)
 
+    @property
+    def ground(self) -> np.ndarray:
+        """The detector's ground-pivot classification of each joint, ``(n,)`` bool (:func:`ground_pivots`)."""
+        return ground_pivots(self.strength, self.ground_strength)
+
     def to_detections(self) -> Detections:
         return Detections(self.xy, self.strength, self.ground_strength)
 
     def to_dict(self) -> dict:
-        """The ``detections`` object of the recognition format, with ``radius`` per joint."""
+        """The ``detections`` object of the recognition format, with ``radius`` and the
+        detector's ``ground`` classification per joint."""
         out = self.to_detections().to_dict()
-        for item, r in zip(out["joints"], self.radius, strict=True):
+        for item, r, g in zip(out["joints"], self.radius, self.ground, strict=True):
             item["radius"] = float(r)
+            item["ground"] = bool(g)
         return out
+
+
+TWO_PIVOT_FLOOR = -3.0
+"""Ground strength above which one of a figure's two most ground-like joints is ground (:func:`ground_pivots`)."""
+
+
+def ground_pivots(strength: np.ndarray, ground_strength: np.ndarray, *, floor: float = TWO_PIVOT_FLOOR) -> np.ndarray:
+    """Which joints the detector calls ground pivots, ``(n,)`` bool.
+
+    A joint is ground when its ground strength (log-odds) is above 0, and also when it
+    is one of the two most ground-like joints (ground strength, among those of
+    strength above 0) with a ground strength above ``floor``: a linkage's frame holds
+    at least two pivots, and a figure's pivots that the ground trees doubt (a
+    hatching blurred to grey on a scan) are still its most ground-like joints. On
+    the held-out scans (session 11's detector trained without them) it took ground
+    accuracy from 0.943 to 0.983, on the 69 scans of the training set (not seen by
+    that detector) from 0.955 to 0.963, on all 150 test figures from 0.960 to 0.977;
+    floors from -2 to -4 gave the same on the training scans (``docs/detector/``).
+    Recognition reads the ground strengths and its own rules instead.
+    """
+    strength = np.asarray(strength, float)
+    g = np.asarray(ground_strength, float)
+    out = g > 0
+    joints = np.flatnonzero(strength > 0)
+    top = joints[np.argsort(-g[joints], kind="stable")[:2]]
+    out[top[g[top] > floor]] = True
+    return out
 
 
 def pyramid(gray: np.ndarray, model: DetectorModel, *, dense=("joint",), keep_blocks: bool = True) -> list[Level]:

@@ -70,7 +70,7 @@ def score_image(det, truth_xy: np.ndarray, truth_ground: np.ndarray, *, name: st
     tol = tolerance(truth_xy)
     match = greedy_match(det.xy, det.strength, truth_xy, tol)
     pos = (match >= 0) & (det.strength > 0)
-    pred = det.ground_strength[pos] > 0
+    pred = det.ground[pos]
     correct = int((pred == np.asarray(truth_ground, bool)[match[pos]]).sum())
     return ImageScore(name, style, len(truth_xy), np.asarray(det.strength, float), match >= 0, correct, int(pos.sum()))
 

@@ -49,12 +49,12 @@ def heatmap_figure(image: np.ndarray, heat, detections, path, *, title: str | No
     axes[1].set_ylim(h - 0.5, -0.5)
     axes[1].set_title("(b) heat map; boxes: detected joints, labelled with their strength"
                       + ("" if title is None else f" — {title}"), fontsize=9)
-    for (x, y), s, g, r in zip(detections.xy, detections.strength, detections.ground_strength, detections.radius,
+    for (x, y), s, g, r in zip(detections.xy, detections.strength, detections.ground, detections.radius,
                                strict=True):
         half = 3 * r  # the joint window, in input pixels
         for ax in axes:
             ax.add_patch(Rectangle((x - half, y - half), 2 * half, 2 * half, fill=False, lw=1.2,
-                                   ec="magenta" if g > 0 else "white" if ax is axes[1] else "lime"))
+                                   ec="magenta" if g else "white" if ax is axes[1] else "lime"))
         axes[1].text(x + half, y - half, f"{s:.2f}", color="white", fontsize=7, va="bottom")
     for ax in axes:
         ax.set_axis_off()

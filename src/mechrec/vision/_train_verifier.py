@@ -66,11 +66,14 @@ class VerifierSettings:
     max_depth: int = 8
     learning_rate: float = 0.1
     l2_regularization: float = 1.0
-    radius_rule: str = "measured"
+    radius_rule: str = "measured-half"
     """How each figure's pin radius is found (:func:`mechrec.vision._verify.figure_radius`).
     ``"measured"`` since session 8's models: on the held-out scan family it took the
     detector's recall from 0.966 to 0.994 and ground accuracy from 0.893 to 0.925, and
-    cost 4-14 points of precision at > 0 on the trained families (``docs/detector/``)."""
+    cost 4-14 points of precision at > 0 on the trained families (``docs/detector/``).
+    ``"measured-half"`` since session 11's: the round mark is looked for from half the
+    level radius instead of a third, so that a point inside a blurred stroke is not
+    taken for a small pin."""
 
 
 def _first_stage(gray: np.ndarray, model, threshold: float):

@@ -12,7 +12,10 @@ again at each of the strongest candidates with the pin-shape features of
    moves to the best position and takes its score. (A wider search, two radii,
    let candidates jump to a neighbouring pin and be merged there: on 70 training
    images of ``mech130`` it found every joint of 93 % of the images instead of
-   96 %.) The classifier is trained to score only
+   96 %.) A candidate from a coarse pyramid level also starts from a grid across
+   its level's window (:func:`seeds`), and the best of those starts is kept where
+   it beats the candidates' own results near it: such a mode can sit beyond one
+   radius of a small pin drawn on a ground symbol. The classifier is trained to score only
    positions within ``positive_within`` radii of a pin centre as pins, so the
    argmax is a centre.
 2. **Verification.** The score (a log-odds, shifted so that a chosen recall of
@@ -213,7 +216,8 @@ def pin_extent(gray: np.ndarray, pts: np.ndarray, scale: float, *, coverage: flo
     return _extent(*_coverage(gray, pts, scale), coverage)
 
 
-def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.ndarray) -> float:
+def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.ndarray, *,
+                    least: float = 0.5) -> float:
     """The figure's pin radius measured on the image at its strongest candidates.
 
     :func:`typical_radius` (the pyramid levels' guess, often wrong by a factor of
@@ -224,7 +228,12 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
     ``r0 / 3`` and ``3 r0`` (which falls off smoothly as a ring's centre is
     missed), ties going to the larger :func:`pin_extent` (a disc's centre). The
     median of the candidates' extents there is the radius (``r0`` when none has a
-    round mark). No classifier is involved, so training describes its samples
+    round mark). The radii searched start at ``least * r0``: from a third (the
+    ``"measured"`` rule of the models before session 11), a point inside a blurred
+    stroke is covered all round at the smallest radii and wins over a ring's centre
+    (on ``mech130``'s scan 0120 the radius came out 2.0 px for rings of 3.5; on
+    the 150 test figures a 10-90 % spread of the log ratio to the drawn radius of
+    0.54, against 0.43 from a half). No classifier is involved, so training describes its samples
     exactly as detection does. On the 150 test figures of ``docs/detector/``, at the
     shipped model's first-stage candidates, the ratio to the drawn pin radius has a
     10-90 % spread (log) of 0.36 on scans where the typical radius has 0.85 (plates
@@ -246,7 +255,7 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
         pts = centres[:, None, :] + offsets[None]  # (k, m, 2)
         rho, cover = _coverage(gray, pts.reshape(-1, 2), r0)
         ext = _extent(rho, cover, PIN_COVERAGE)
-        score = cover[:, rho >= r0 / 3].max(axis=1) + 0.1 * np.nan_to_num(ext, nan=0.0) / (3 * r0)
+        score = cover[:, rho >= least * r0].max(axis=1) + 0.1 * np.nan_to_num(ext, nan=0.0) / (3 * r0)
         score, ext = score.reshape(k, -1), ext.reshape(k, -1)
         pick = score.argmax(axis=1)
         better = score[np.arange(k), pick] > best
@@ -259,9 +268,10 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
 
 def figure_radius(rule: str, gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.ndarray) -> float:
     """The pin radius every candidate of a figure is described at, by the model's ``rule``
-    (``"typical"``: :func:`typical_radius`; ``"measured"``: :func:`measured_radius`)."""
-    if rule == "measured":
-        return measured_radius(gray, xy, strength, radius)
+    (``"typical"``: :func:`typical_radius`; ``"measured-half"``: :func:`measured_radius`;
+    ``"measured"``: the same from a third of the level radius, as models trained before session 11)."""
+    if rule in ("measured", "measured-half"):
+        return measured_radius(gray, xy, strength, radius, least=1 / 3 if rule == "measured" else 0.5)
     if rule == "typical":
         return typical_radius(strength, radius)
     raise ValueError(f"unknown pin-radius rule {rule!r}")
@@ -294,6 +304,58 @@ def recentre(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, context: np.n
         xy = pos[np.arange(n), best]
         score = s[np.arange(n), best]
     return xy, score
+
+
+SEED_LEVELS = 1.5
+"""A candidate whose pyramid level's pin radius exceeds this many figure radii is
+also re-centred from :func:`seeds` across its window."""
+
+
+SEED_APART = 3.0
+"""An extra start's result is kept only where it is stronger than every candidate's
+own result within this many figure radii (:func:`verify`)."""
+
+
+def seeds(xy: np.ndarray, level_radius: np.ndarray, pin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Start positions for :func:`recentre`: every candidate, and more around the coarse-level ones.
+
+    A coarse pyramid level fires on a small pin together with what surrounds it (a
+    ground symbol, a label), and its mean-shift mode can sit further from the pin
+    than re-centring reaches (one figure radius ``pin``). Such a candidate, found at
+    a level radius ``r > SEED_LEVELS * pin``, also starts from a square grid of
+    points ``2 * pin`` apart across ``r`` of it, so that re-centring covers its
+    window; the starts that land on one pin are merged afterwards.
+
+    Returns
+    -------
+    start : (m, 2) ndarray
+        The candidates first, in order, then the extra starts.
+    owner : (m,) int ndarray
+        The candidate each start comes from.
+    """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    level_radius = np.asarray(level_radius, float)
+    start, owner = [xy], [np.arange(len(xy))]
+    for k in np.nonzero(level_radius > SEED_LEVELS * pin)[0]:  # loop over coarse-level candidates
+        half = int(np.ceil((level_radius[k] - pin) / (2 * pin)))
+        g = grid(half, 2 * pin)
+        g = g[np.any(g != 0, axis=1)]
+        start.append(xy[k] + g)
+        owner.append(np.full(len(g), k))
+    return np.concatenate(start), np.concatenate(owner)
+
+
+def _with_extra(xy, score, radius, context, owner, own: int, pin: float):
+    """The candidates' own results (the first ``own`` starts) and, of each candidate's
+    extra starts, the best one where it beats every own result within
+    :data:`SEED_APART` figure radii ``pin``."""
+    extra = np.arange(own, len(xy))
+    order = extra[np.lexsort((-score[extra], owner[extra]))]
+    best = order[np.r_[True, owner[order][1:] != owner[order][:-1]]]
+    near = np.hypot(*(xy[best][:, None, :] - xy[None, :own, :]).transpose(2, 0, 1)) <= SEED_APART * pin
+    beats = score[best][:, None] > score[None, :own]
+    take = np.r_[np.arange(own), best[~np.any(near & ~beats, axis=1)]]
+    return xy[take], score[take], radius[take], context[take]
 
 
 def merge(xy: np.ndarray, score: np.ndarray, radius: np.ndarray, reach: float) -> np.ndarray:
@@ -336,8 +398,14 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.nd
     if not len(xy):
         return xy.reshape(0, 2), strength, np.zeros(0), radius
     context = context_features(strength, ground_at(xy), radius)
-    radius = np.full(len(xy), figure_radius(verifier.radius_rule, gray, xy, strength, radius))
+    pin = figure_radius(verifier.radius_rule, gray, xy, strength, radius)
+    start, owner = seeds(xy, radius, pin)
+    xy, context = start, context[owner]
+    radius = np.full(len(xy), pin)
     xy, score = recentre(gray, xy, radius, context, verifier.joint)
+    own = len(keep)
+    if len(xy) > own:
+        xy, score, radius, context = _with_extra(xy, score, radius, context, owner, own, pin)
     score = score + verifier.shift
     kept = merge(xy, score, radius, verifier.merge_radii)
     xy, score, radius, context = xy[kept], score[kept], radius[kept], context[kept].copy()
