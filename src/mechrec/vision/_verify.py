@@ -225,7 +225,7 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
     :data:`N_CONTEXT` strongest candidates moves, on a coarse grid within ``r0``
     and then ever finer ones down to half a pixel, to where a round mark is most
     complete: the best share of directions finding ink at one radius between
-    ``r0 / 3`` and ``3 r0`` (which falls off smoothly as a ring's centre is
+    ``least * r0`` and ``3 r0`` (which falls off smoothly as a ring's centre is
     missed), ties going to the larger :func:`pin_extent` (a disc's centre). The
     median of the candidates' extents there is the radius (``r0`` when none has a
     round mark). The radii searched start at ``least * r0``: from a third (the
@@ -234,7 +234,7 @@ def measured_radius(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radi
     (on ``mech130``'s scan 0120 the radius came out 2.0 px for rings of 3.5; on
     the 150 test figures a 10-90 % spread of the log ratio to the drawn radius of
     0.54, against 0.43 from a half). No classifier is involved, so training describes its samples
-    exactly as detection does. On the 150 test figures of ``docs/detector/``, at the
+    exactly as detection does. On the 150 test figures of ``docs/detector/``, from a third, at the
     shipped model's first-stage candidates, the ratio to the drawn pin radius has a
     10-90 % spread (log) of 0.36 on scans where the typical radius has 0.85 (plates
     0.27 against 0.56, schematics 0.34 against 0.62; colour 0.48 against 0.55, outline
