@@ -92,8 +92,9 @@ def test_the_two_most_ground_like_joints_are_ground_unless_far_below_zero():
     # a joint of strength <= 0 takes part only by its own ground strength, and is not ranked
     assert ground_pivots(strength, np.array([-8.0, -2.0, -7.0, -6.0, -1.0])).tolist() == [False, True, False, False,
                                                                                           False]
-    # below the floor the rule leaves them moving; a figure's third pivot needs its own evidence
+    # below the floor the rule leaves them moving
     assert not ground_pivots(strength, np.array([-8.0, -3.5, -4.0, -6.0, -9.0])).any()
+    # a figure's third pivot needs its own evidence
     assert ground_pivots(strength, np.array([1.0, 2.0, -1.0, -6.0, -9.0])).tolist() == [True, True, False, False,
                                                                                         False]
     assert ground_pivots(np.zeros(0), np.zeros(0)).shape == (0,)

@@ -1,8 +1,9 @@
 """Find the joints of a linkage image (HOG + linear SVM heat map, mean shift).
 
 Prints one line per joint (x, y in image pixels, strength, ground strength, pin
-radius), strongest first. --json writes the `detections` object of the recognition
-format (design.md), each joint with `strength`, `ground_strength` and `radius`;
+radius, and "pivot" where the detector calls it a ground pivot), strongest first.
+--json writes the `detections` object of the recognition format (design.md), each
+joint with `strength`, `ground_strength`, `radius` and `ground`;
 --heatmap draws the heat map with its maxima, as Figure 1 of the paper.
 
   mechrec detect figure.png --json joints.json --heatmap heat.png
@@ -41,6 +42,8 @@ def run(args) -> int:
 
         heatmap_figure(image, heat, det, args.heatmap, title=Path(args.image).name)
     print(f"{args.image}: {len(det)} joints")
-    for k, ((x, y), s, g, r) in enumerate(zip(det.xy, det.strength, det.ground_strength, det.radius, strict=True)):
-        print(f"{k:3d}  x={x:7.1f}  y={y:7.1f}  strength={s:6.3f}  ground={g:6.3f}  radius={r:5.1f}")
+    rows = zip(det.xy, det.strength, det.ground_strength, det.radius, det.ground, strict=True)
+    for k, ((x, y), s, g, r, pivot) in enumerate(rows):
+        print(f"{k:3d}  x={x:7.1f}  y={y:7.1f}  strength={s:6.3f}  ground={g:6.3f}  radius={r:5.1f}"
+              + ("  pivot" if pivot else ""))
     return 0
