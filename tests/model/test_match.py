@@ -1,4 +1,6 @@
-from mechrec.model import Joint, Mechanism, equals_truth, first_match, match_tolerance
+import numpy as np
+
+from mechrec.model import Joint, Mechanism, assign_points, equals_truth, first_match, match_tolerance
 
 TRUTH = Mechanism((Joint(0, 0, True), Joint(20, 60), Joint(110, 90), Joint(140, 0, True)), [(0, 1), (1, 2), (2, 3)])
 
@@ -33,3 +35,11 @@ def test_first_match_rank():
     wrong = Mechanism(TRUTH.joints, [(0, 1), (1, 2), (1, 3)])
     assert first_match([wrong, shifted(TRUTH, 3.0)], TRUTH) == 2
     assert first_match([wrong], TRUTH) is None
+
+
+def test_assign_points_pairs_each_point_with_its_nearest_free_target_and_marks_the_rest():
+    mapping, dist = assign_points([[0, 0], [10, 0], [50, 50]], [[11, 0], [1, 0]])
+    assert mapping.tolist() == [1, 0, -1]
+    assert dist.tolist() == [1.0, 1.0, np.inf]
+    assert assign_points(np.zeros((0, 2)), [[1, 1]])[0].shape == (0,)
+    assert assign_points([[1, 1]], np.zeros((0, 2)))[0].tolist() == [-1]

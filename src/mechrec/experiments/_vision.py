@@ -127,16 +127,11 @@ def run_batch(batch: list[dict]) -> list[dict]:
 def _detection_of(truth, xy) -> dict[int, int]:
     """Each true joint's detection (Hungarian on distance, within the match tolerance);
     joints without one are left out."""
-    from scipy.optimize import linear_sum_assignment
+    from mechrec.model import assign_points, match_tolerance
 
-    from mechrec.model import match_tolerance
-
-    if not len(xy):
-        return {}
-    d = np.hypot(*(truth.positions[:, None, :] - np.asarray(xy)[None, :, :]).transpose(2, 0, 1))
-    rows, cols = linear_sum_assignment(d)
+    mapping, dist = assign_points(truth.positions, xy)
     tol = match_tolerance(truth)
-    return {int(r): int(c) for r, c in zip(rows, cols, strict=True) if d[r, c] <= tol}
+    return {i: int(mapping[i]) for i in range(truth.n_joints) if dist[i] <= tol}
 
 
 def truth_genome(prep, truth):

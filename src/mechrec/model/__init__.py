@@ -28,7 +28,7 @@ from mechrec.model._io import (
     write_json,
 )
 from mechrec.model._labelme import is_labelme, labelme_to_annotation, load_labelme
-from mechrec.model._match import assign, equals_truth, first_match, match_tolerance
+from mechrec.model._match import assign, assign_points, equals_truth, first_match, match_tolerance
 from mechrec.model._mechanism import (
     Joint,
     Mechanism,
@@ -70,6 +70,7 @@ __all__ = [
     "Topology",
     "annotation_from_dict",
     "assign",
+    "assign_points",
     "atlas",
     "bodies_from_edges",
     "decode",

@@ -22,13 +22,28 @@ def match_tolerance(truth: Mechanism, *, floor: float = 8.0, fraction: float = 0
     return max(floor, fraction * float(pdist(pos).min())) if len(pos) > 1 else floor
 
 
+def assign_points(xy, to_xy) -> tuple[np.ndarray, np.ndarray]:
+    """Hungarian assignment on distance of points ``xy`` (n, 2) to points ``to_xy`` (m, 2).
+
+    Returns ``mapping`` (n,), the index in ``to_xy`` of each point (-1 where there
+    are more points than targets and it has none), and ``distance`` (n,) to it (inf
+    where none).
+    """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    to_xy = np.asarray(to_xy, float).reshape(-1, 2)
+    mapping, dist = np.full(len(xy), -1), np.full(len(xy), np.inf)
+    if len(xy) and len(to_xy):
+        d = cdist(xy, to_xy)
+        rows, cols = linear_sum_assignment(d)
+        mapping[rows], dist[rows] = cols, d[rows, cols]
+    return mapping, dist
+
+
 def assign(candidate: Mechanism, truth: Mechanism) -> tuple[np.ndarray, np.ndarray]:
-    """Hungarian assignment of candidate joints to truth joints; returns (mapping, distances)."""
-    d = cdist(candidate.positions, truth.positions)
-    rows, cols = linear_sum_assignment(d)
-    mapping = np.full(candidate.n_joints, -1)
-    mapping[rows] = cols
-    return mapping, d[rows, cols]
+    """Hungarian assignment of candidate joints to truth joints; returns (mapping, distances
+    of the assigned joints, in joint order)."""
+    mapping, dist = assign_points(candidate.positions, truth.positions)
+    return mapping, dist[mapping >= 0]
 
 
 def equals_truth(candidate: Mechanism, truth: Mechanism, *, tol: float | None = None) -> bool:
