@@ -259,6 +259,8 @@ def run_stages(runs, diagnosis: dict) -> np.ndarray:
 
 def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: str) -> str:
     """Table 3 beside the paper's values, then per-image results and diagnosis."""
+    import pandas as pd
+
     from mechrec.recognition._pipeline import RecognitionSettings
 
     ours = table3(frame)
@@ -271,27 +273,25 @@ def report_markdown(frame, diagnosis: dict[str, dict], *, title: str, trained: s
              f"cap and the {RecognitionSettings().min_joints}-joint minimum, within the match tolerance).", "",
              "| measure | mechrec | paper (Table 3) |", "|---|---|---|"]
     lines += [f"| {k} | {ours[k]} | {PAPER_TABLE3[k]} |" for k in PAPER_TABLE3]
-    stages = {stem: run_stages(g, diagnosis.get(stem, {})) for stem, g in frame.groupby("image")}
+    frame = frame.reset_index(drop=True)
+    lost_at = pd.Series("", index=frame.index, dtype=object)  # each run's stage, '' where it is not lost
+    for stem, g in frame.groupby("image"):
+        lost_at[g.index] = run_stages(g, diagnosis.get(stem, {}))
     lines += ["", "## Where the runs are lost", "",
               "Each run whose first candidate is not the truth, by the stage that loses it (per image below).", "",
               "| stage | runs not at rank 1 | of them never found | images |", "|---|---:|---:|---:|"]
-    import pandas as pd
-
-    runs_of = pd.concat([pd.DataFrame({"image": stem, "stage": stages[stem], "found": g["rank"].to_numpy() > 0})
-                         for stem, g in frame.groupby("image")]) if len(frame) else \
-        pd.DataFrame({"image": [], "stage": [], "found": np.zeros(0, bool)})
-    lost_runs = runs_of[runs_of["stage"] != ""]
-    for name, rows in [*((n, lost_runs[lost_runs["stage"] == n]) for n in STAGES), ("all", lost_runs)]:
+    lost = frame[lost_at != ""]
+    for name, rows in [*((n, lost[lost_at[lost.index] == n]) for n in STAGES), ("all", lost)]:
         if len(rows) or name == "all":
-            count = f"{len(rows)} of {len(runs_of)}" if name == "all" else f"{len(rows)}"
-            lines.append(f"| {name} | {count} | {int((~rows['found']).sum())} | {rows['image'].nunique()} |")
+            count = f"{len(rows)} of {len(frame)}" if name == "all" else f"{len(rows)}"
+            lines.append(f"| {name} | {count} | {int((rows['rank'] <= 0).sum())} | {rows['image'].nunique()} |")
     lines += ["", "## Per image", "",
               "| image | style | topology | detections | found | top-1 | median rank | stage that loses it |",
               "|---|---|---|---|---|---|---|---|"]
     for stem, g in frame.groupby("image"):
         r = g["rank"].to_numpy()
         dg = diagnosis.get(stem, {})
-        st = stages[stem]
+        st = lost_at[g.index].to_numpy()
         if not (st != "").any():
             stage = "—"
         elif dg.get("missed_joints"):
