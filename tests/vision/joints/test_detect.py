@@ -109,3 +109,22 @@ def test_detections_report_the_ground_classification_in_their_json(drawn_set, ma
     ok = m >= 0
     assert (det.ground[ok] == truth.ground[m[ok]]).mean() >= (
         (det.ground_strength[ok] > 0) == truth.ground[m[ok]]).mean()
+
+
+def test_mean_shift_starts_from_the_strongest_maxima_only():
+    """A heat map that is a field of maxima (a permissive model) keeps the strong ones and stays small."""
+    from mechrec.vision.joints._detect import HeatMap, mean_shift_maxima
+
+    rng = np.random.default_rng(3)
+    n = 300
+    hm = rng.uniform(0.0, 0.5, (n, n)).astype(np.float32)  # ~n*n/9 local maxima, all above the floor
+    strong = [(40, 60), (150, 200), (250, 90)]
+    for r, c in strong:
+        hm[r, c] = 5.0
+    ys = xs = np.arange(n) * 4.0 + 1.5
+    heat = HeatMap(ys, xs, hm, np.zeros((n, n), int), np.array([4.0]))
+    xy, strength, _ = mean_shift_maxima(heat, min_strength=-0.3, max_seeds=200)
+    assert len(xy) <= 200
+    top = xy[np.argsort(-strength)[:3]]
+    want = np.array([(xs[c], ys[r]) for r, c in strong])
+    assert all(np.hypot(*(want - p).T).min() < 8.0 for p in top)

@@ -124,11 +124,19 @@ def combine(levels: list[Level], shape: tuple[int, int], stride: int) -> HeatMap
     return HeatMap(ys, xs, strength, best, np.array([lv.radius for lv in levels]))
 
 
+MAX_SEEDS = 1000
+"""Mean shift starts from at most this many local maxima of a heat map, the strongest:
+the merge of converged modes costs memory quadratic in their number, and a permissive
+model (one calibrated for recall on figures with undrawn pins) can put tens of
+thousands of maxima above a low threshold. Recognition reads a few dozen candidates."""
+
+
 def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int = 50,
-                      tol: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                      tol: float = 0.05, max_seeds: int = MAX_SEEDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Modes of the positive part of a heat map (mean shift, flat kernel).
 
-    Seeds are the heat map's local maxima above ``min_strength``; each climbs with a
+    Seeds are the heat map's local maxima above ``min_strength`` (the ``max_seeds``
+    strongest, default :data:`MAX_SEEDS`); each climbs with a
     flat kernel of radius equal to the pin radius of the level that won at the seed
     (at least the grid spacing), weighting grid points by their strength above
     ``min_strength``. Converged modes closer than the kernel radius are merged,
@@ -156,6 +164,9 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
         return empty
     peaks = positive & (hm == maximum_filter(hm, size=3, mode="constant", cval=_FLOOR))
     py, px = np.nonzero(peaks)
+    if len(py) > max_seeds:
+        top = np.sort(np.argsort(-hm[py, px], kind="stable")[:max_seeds])
+        py, px = py[top], px[top]
     modes = np.column_stack([heat.xs[px], heat.ys[py]])  # (M, 2)
     spacing = float(heat.xs[1] - heat.xs[0]) if len(heat.xs) > 1 else 1.0
     band = np.maximum(heat.radius[heat.level[py, px]], spacing * 1.01)  # (M,)
