@@ -77,12 +77,12 @@ def test_each_fold_is_scored_by_a_model_trained_without_it(tmp_path, monkeypatch
     trained = []
 
     def fake_train(images, **kw):
-        trained.append(sorted(im.name for im in images))
+        trained.append(sorted((im.name, im.weight) for im in images))
         return DetectorModel.load(default_model_path())
 
     monkeypatch.setattr(stages, "train_detector", fake_train)
     info = run_vision_folds(data, folds, tmp_path / "out", runs=1, synthetic=synth, workers=0, progress=False)
-    assert trained == [["b", "c", "s"], ["a", "s"]]
+    assert trained == [[("b", 3.0), ("c", 3.0), ("s", 1.0)], [("a", 3.0), ("s", 1.0)]]  # real figures count 3
     assert all((tmp_path / "out" / f"fold-{k}" / "model.npz").is_file() for k in (1, 2))
     md = info["table3"].read_text()
     assert "| fold 1 | 1 |" in md and "| fold 2 | 2 |" in md and "| line-schematic | 3 |" in md

@@ -9,6 +9,9 @@ from the pin's shape (--no-second-stage to skip it), and last a classifier of wh
 detected joints share a rigid body, from ink along and beside the segment between
 them and the paper's geodesic time (--no-links to skip it). Every stage also sees a
 blurred, faded, noisy copy of each image (--degraded K for K copies, 0 for none).
+With --real DIR the hand-labelled real figures of DIR (data/real; --real-split to
+keep some out, such as its test part) are trained on as well, each counting
+--real-weight times as much as a synthetic image.
 Writes an .npz model (no pickles). The same data and seed give the same model. The shipped model was
 trained with
 
@@ -25,6 +28,13 @@ def configure(p):
     p.add_argument("--data", required=True, metavar="DIR", help="folder of annotations and images")
     p.add_argument("--split", metavar="FILE", default=None,
                    help="train only on the images listed (.txt one name a line, or .json list / {'train': [...]})")
+    p.add_argument("--real", metavar="DIR", default=None,
+                   help="also train on the labelled real figures of DIR (e.g. data/real)")
+    p.add_argument("--real-split", metavar="FILE", default=None,
+                   help="only the real figures this split file lists (e.g. data/real/splits/test.json: all but its "
+                        "test part)")
+    p.add_argument("--real-weight", type=number(0, 100, lo_open=True), default=3.0, metavar="W",
+                   help="how much a real figure counts beside a synthetic one (default 3)")
     p.add_argument("--out", required=True, metavar="MODEL.npz", help="model file to write")
     p.add_argument("--seed", type=seed, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--C", type=number(0, 1e6, lo_open=True), default=0.01,
@@ -52,12 +62,19 @@ def run(args) -> int:
     from mechrec.vision._data import load_dataset
 
     out = check_target(args.out, force=args.force, suffixes=(".npz",), what="model file")
-    if args.split is not None:
-        read_text(args.split, what="split file")  # a binary or unreadable file fails here, named
+    if args.real_split is not None and args.real is None:
+        raise InputError("--real-split needs --real DIR", path=args.real_split)
+    for split in (args.split, args.real_split):
+        if split is not None:
+            read_text(split, what="split file")  # a binary or unreadable file fails here, named
     images = load_dataset(args.data, args.split, progress=not args.no_progress)
+    real = [] if args.real is None else load_dataset(args.real, args.real_split, weight=args.real_weight,
+                                                     progress=not args.no_progress)
+    images += real
     settings = TrainSettings(C=args.C, hard_rounds=args.hard_rounds)
     argv = ["mechrec", "train", *sys.argv[2:]] if len(sys.argv) > 1 and sys.argv[1] == "train" else None
     info = {"command": shlex.join(argv) if argv else None, "seed": args.seed, "n_images": len(images),
+            "n_real": len(real), "real_weight": args.real_weight if real else None,
             "styles": sorted({im.style for im in images if im.style}), "C": args.C, "hard_rounds": args.hard_rounds}
     from mechrec.vision._stages import train_detector
 
@@ -73,7 +90,8 @@ def run(args) -> int:
     with staged(out) as tmp:
         model.save(tmp)
         size = tmp.stat().st_size
-    print(f"{out}: trained on {len(images)} images, {model.info['joint_windows']} joint and "
+    real_note = f" ({len(real)} real)" if real else ""
+    print(f"{out}: trained on {len(images)} images{real_note}, {model.info['joint_windows']} joint and "
           f"{model.info['ground_windows']} ground windows"
           f"{'' if model.verifier is None else ', second stage'}"
           f"{'' if model.links is None else ', connection classifier'}, {size / 1024:.0f} KB")

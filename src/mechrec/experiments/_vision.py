@@ -539,17 +539,19 @@ def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall
 
 
 def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, model=None, synthetic=None,
-                     synthetic_split=None, degraded: int = 1, scheduler=None, workers: int = 2,
-                     batch_size: int = 10, progress: bool = True) -> dict:
+                     synthetic_split=None, real_weight: float = 3.0, degraded: int = 1, scheduler=None,
+                     workers: int = 2, batch_size: int = 10, progress: bool = True) -> dict:
     """Score each fold of a source-split set (:func:`mechrec.experiments._real.read_folds`).
 
     Each fold is scored with a detector trained on the other folds' images plus the
     synthetic training images of ``synthetic`` (a ``mechrec synth`` folder, restricted
-    to ``synthetic_split`` when given), saved as ``out/fold-K/model.npz`` and reused
-    when present; or, with ``model``, every fold with that one model (a model that saw
-    none of the set, such as the shipped one, scores every fold honestly). Runs of all
-    folds share one resumable store; the report gives Table 3 overall and per fold,
-    source, topology and drawing convention.
+    to ``synthetic_split`` when given), each real figure of weight ``real_weight``
+    (:attr:`~mechrec.vision.joints._train.TrainingImage.weight`), saved as
+    ``out/fold-K/model.npz`` and reused when present (the missing ones are trained
+    ``workers`` at a time, in processes of their own); or, with ``model``, every fold
+    with that one model (a model that saw none of the set, such as the shipped one,
+    scores every fold honestly). Runs of all folds share one resumable store; the
+    report gives Table 3 overall and per fold, source, topology and drawing convention.
     """
     from mechrec.errors import InputError
     from mechrec.experiments._real import read_folds
@@ -560,17 +562,21 @@ def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, mode
     parts = spec["folds"]
     if model is None and synthetic is None:
         raise InputError("training a model per fold needs --synthetic DIR (or give --model)", path=folds)
-    specs, model_of, first = [], {}, 0
-    for k, stems in enumerate(parts, start=1):
-        if model is not None:
-            model_path = Path(model)
-        else:
+    if model is None:
+        jobs = []
+        for k in range(1, len(parts) + 1):
             model_path = out / f"fold-{k}" / "model.npz"
             if not model_path.exists():
                 train = [s for j, p in enumerate(parts, start=1) if j != k for s in p]
                 model_path.parent.mkdir(parents=True, exist_ok=True)
-                _train_fold(model_path, data_dir, train, synthetic, synthetic_split, degraded=degraded,
-                            seed=seed, progress=progress, info={"study": "vision", "folds": str(folds), "fold": k})
+                jobs.append(dict(model_path=model_path, data_dir=data_dir, stems=train, synthetic=synthetic,
+                                 synthetic_split=synthetic_split, real_weight=real_weight, degraded=degraded,
+                                 seed=seed, info={"study": "vision", "folds": str(folds), "fold": k,
+                                                  "real_weight": real_weight}))
+        _train_folds(jobs, workers=max(1, workers), progress=progress)
+    specs, model_of, first = [], {}, 0
+    for k, stems in enumerate(parts, start=1):
+        model_path = Path(model) if model is not None else out / f"fold-{k}" / "model.npz"
         fold_specs = study_specs(data_dir, stems, runs=runs, seed=seed + k, model_path=model_path,
                                  sources=spec.get("sources"), fold=f"fold {k}", first_task=first)
         first += len(fold_specs)
@@ -584,11 +590,37 @@ def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, mode
     return _report(out, store, specs, data_dir, model_of, title=title, trained=trained, wall=wall, progress=progress)
 
 
-def _train_fold(model_path, data_dir, stems, synthetic, synthetic_split, *, degraded, seed, progress, info):
-    """Train both detector stages on real images ``stems`` plus a synthetic folder's training images."""
+def _train_folds(jobs: list[dict], *, workers: int, progress: bool) -> None:
+    """Train the fold models of ``jobs`` (:func:`_train_fold` keywords), ``workers`` at a time.
+
+    One process per model when ``workers`` > 1 (each loads its own images; a model's
+    training is single-threaded), with a bar over the models; in-process otherwise,
+    with the stages' own bars.
+    """
+    if not jobs:
+        return
+    if workers == 1 or len(jobs) == 1:
+        for job in jobs:
+            _train_fold(**job, progress=progress)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from tqdm import tqdm
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(_train_fold, **job, progress=False) for job in jobs]
+        for fut in tqdm(as_completed(futures), total=len(futures), desc="training fold models", unit="model",
+                        disable=not progress):
+            fut.result()
+
+
+def _train_fold(model_path, data_dir, stems, synthetic, synthetic_split, *, real_weight=1.0, degraded, seed,
+                progress, info):
+    """Train both detector stages on real images ``stems`` (of ``real_weight``) plus a synthetic folder's images."""
     from mechrec.vision._data import annotation_paths, load_training_image
 
-    images = [load_training_image(Path(data_dir) / f"{s}.json") for s in stems]
+    images = [load_training_image(Path(data_dir) / f"{s}.json", weight=real_weight) for s in stems]
     images += [load_training_image(p) for p in annotation_paths(synthetic, synthetic_split)]
     _train_and_save(model_path, images, degraded=degraded, seed=seed, progress=progress, info=info)
 

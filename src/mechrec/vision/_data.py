@@ -87,8 +87,8 @@ def estimate_pin_radius(gray: np.ndarray, joints: np.ndarray) -> float:
     return float(np.clip(np.median(radii), 3.0, 30.0)) if radii else 6.0
 
 
-def load_training_image(ann_path) -> TrainingImage:
-    """One annotated image as a :class:`TrainingImage`."""
+def load_training_image(ann_path, *, weight: float = 1.0) -> TrainingImage:
+    """One annotated image as a :class:`TrainingImage` (``weight``: its :attr:`TrainingImage.weight`)."""
     ann_path = Path(ann_path)
     ann = load_annotation(ann_path)
     if not ann.image:
@@ -104,12 +104,13 @@ def load_training_image(ann_path) -> TrainingImage:
     marks = ann.extra.get("distractors") or []
     ignore = np.array([m[:2] for m in marks if isinstance(m, list) and len(m) >= 2], float).reshape(-1, 2)
     return TrainingImage(gray, joints, np.asarray(ground, bool), float(radius), name=ann_path.stem, style=ann.style,
-                         ignore=ignore, edges=ann.mechanism.edges)
+                         ignore=ignore, edges=ann.mechanism.edges, weight=float(weight))
 
 
-def load_dataset(data_dir, split=None, *, progress: bool = False) -> list[TrainingImage]:
-    """All (or the split's) annotated images of a folder."""
+def load_dataset(data_dir, split=None, *, weight: float = 1.0, progress: bool = False) -> list[TrainingImage]:
+    """All (or the split's) annotated images of a folder, each of ``weight``."""
     from tqdm import tqdm
 
     paths = annotation_paths(data_dir, split)
-    return [load_training_image(p) for p in tqdm(paths, desc="reading", disable=not progress, unit="img")]
+    return [load_training_image(p, weight=weight)
+            for p in tqdm(paths, desc=f"reading {Path(data_dir).name}", disable=not progress, unit="img")]

@@ -5,7 +5,8 @@ recognizer --runs times per test image with different seeds on Dask, and writes
 DIR/table3.md (Table 3's measures beside the paper's, per-image results and the
 stage that loses each image), DIR/figure6.png and DIR/lost-K.png (every figure with a
 run not at rank 1). With --folds (a source-split set such as data/real/) each fold is
-scored with a model trained on the other folds plus --synthetic, or with --model.
+scored with a model trained on the other folds (each real figure counting --real-weight
+times) plus --synthetic, or with --model; the fold models train --workers at a time.
 Results go to DIR/results/ (Parquet), so the same command resumes an interrupted study.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 def configure(p):
     from mechrec.experiments.commands._args import add_runner_arguments, positive
-    from mechrec.limits import seed
+    from mechrec.limits import number, seed
 
     p.add_argument("--data", required=True, metavar="DIR", help="dataset folder (mechrec synth output)")
     part = p.add_mutually_exclusive_group(required=True)
@@ -26,6 +27,9 @@ def configure(p):
                    help="with --folds and no --model: synthetic training images added to each fold's training")
     p.add_argument("--synthetic-split", default=None, metavar="FILE",
                    help="with --synthetic: only the images this split file lists (e.g. splits/train.txt)")
+    p.add_argument("--real-weight", type=number(0, 100, lo_open=True), default=3.0, metavar="W",
+                   help="with --folds, when training: how much a real figure counts beside a synthetic one "
+                        "(default 3, as mechrec train --real)")
     p.add_argument("--held-out", default=None, metavar="FAMILY",
                    help="with a mech130.json split: train on four style families, test on this one")
     p.add_argument("--runs", type=positive, default=None, metavar="R",
@@ -61,7 +65,7 @@ def run(args) -> int:
         if args.synthetic is not None and not Path(args.synthetic).is_dir():
             raise InputError("no such dataset folder", path=args.synthetic)
         info = run_vision_folds(args.data, args.folds, out, runs=args.runs or 5, synthetic=args.synthetic,
-                                synthetic_split=args.synthetic_split, **common)
+                                synthetic_split=args.synthetic_split, real_weight=args.real_weight, **common)
     else:
         info = run_vision(args.data, args.split, out, runs=args.runs or 100, held_out=args.held_out, **common)
     for k, v in info["measures"].items():

@@ -87,22 +87,27 @@ class TrainingImage:
     style: str | None = None
     ignore: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (k, 2) pin-like marks, not negatives
     edges: tuple = ()  # (i, j) pairs of joints on one rigid body (the connection model's labels)
+    weight: float = 1.0
 
 
 @dataclass
 class WindowSet:
-    """Feature vectors and labels gathered for one classifier."""
+    """Feature vectors, labels and sample weights gathered for one classifier."""
 
     features: list = field(default_factory=list)
     labels: list = field(default_factory=list)
+    weights: list = field(default_factory=list)
 
-    def add(self, feats: np.ndarray, label: int) -> None:
+    def add(self, feats: np.ndarray, label: int, weight: float = 1.0) -> None:
         if len(feats):
             self.features.append(np.asarray(feats, np.float32))
             self.labels.append(np.full(len(feats), label, np.int8))
+            self.weights.append(np.full(len(feats), weight, np.float64))
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.concatenate(self.features), np.concatenate(self.labels)
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Features, labels, and the sample weights (None when all are 1)."""
+        w = np.concatenate(self.weights)
+        return np.concatenate(self.features), np.concatenate(self.labels), None if (w == 1.0).all() else w
 
 
 def augment(patch: np.ndarray) -> np.ndarray:
@@ -162,19 +167,19 @@ def sample_image(img: TrainingImage, cfg: DetectorConfig, settings: TrainSetting
         centres = to_level(img.joints, (level.shape[1] / img.gray.shape[1], level.shape[0] / img.gray.shape[0]))
         if len(centres):
             pos = centred_patches(level, centres, side)
-            joint_set.add(patch_features(np.concatenate([augment(p) for p in pos]), win, hog), 1)
+            joint_set.add(patch_features(np.concatenate([augment(p) for p in pos]), win, hog), 1, img.weight)
             gpatch = centred_patches(level, centres, gside)
             for flag, label in ((True, 1), (False, 0)):
                 sel = img.ground == flag
                 if sel.any():
                     ground_set.add(patch_features(np.concatenate([augment(p) for p in gpatch[sel]]), gwin, hog),
-                                   label)
+                                   label, img.weight)
         avoid = np.concatenate([centres, to_level(img.ignore, (level.shape[1] / img.gray.shape[1],
                                                                level.shape[0] / img.gray.shape[0]))])
         neg = random_negatives(level.shape, avoid, side, settings.negatives_per_image, rng)
-        joint_set.add(patch_features(centred_patches(level, neg, side), win, hog), 0)
+        joint_set.add(patch_features(centred_patches(level, neg, side), win, hog), 0, img.weight)
         gneg = random_negatives(level.shape, avoid, gside, settings.negatives_per_image, rng)
-        ground_set.add(patch_features(centred_patches(level, gneg, gside), gwin, hog), 0)
+        ground_set.add(patch_features(centred_patches(level, gneg, gside), gwin, hog), 0, img.weight)
 
 
 def hard_negatives(img: TrainingImage, model: DetectorModel, settings: TrainSettings
@@ -267,8 +272,8 @@ def fit_model(joint_set: WindowSet, ground_set: WindowSet, cfg: DetectorConfig, 
 
     tensors = {}
     for name, ws, win in (("joint", joint_set, cfg.window), ("ground", ground_set, cfg.ground_window)):
-        X, y = ws.arrays()
-        svm = HOGLinearSVM(C=settings.C, random_state=seed).fit(X, y)
+        X, y, w = ws.arrays()
+        svm = HOGLinearSVM(C=settings.C, random_state=seed).fit(X, y, sample_weight=w)
         tensors[name] = (svm.weight_tensor(win, block=cfg.hog.block, orientations=cfg.hog.orientations),
                          float(svm.intercept_[0]))
     return DetectorModel(cfg, tensors["joint"][0].astype(np.float32), tensors["joint"][1],
@@ -309,8 +314,8 @@ def train(images: list[TrainingImage], config: DetectorConfig | None = None,
     for rnd in range(settings.hard_rounds):
         for img in tqdm(images, desc=f"hard negatives, round {rnd + 1}", disable=not progress, unit="img"):
             jf, gf = hard_negatives(img, model, settings)
-            joint_set.add(jf, 0)
-            ground_set.add(gf, 0)
+            joint_set.add(jf, 0, img.weight)
+            ground_set.add(gf, 0, img.weight)
         model = fit_model(joint_set, ground_set, cfg, settings, seed, info)
     shift = gshift = 0.0
     if settings.target_recall is not None:

@@ -120,8 +120,10 @@ def image_samples(img, model, settings: VerifierSettings, rng: np.random.Generat
     return (feats[take], pos_label[take]), (gfeats, np.repeat(img.ground, settings.jitter_samples))
 
 
-def fit_trees(X, y, settings, seed: int) -> Trees:
+def fit_trees(X, y, settings, seed: int, sample_weight=None) -> Trees:
     """Boosted trees (scikit-learn HGB, no early stopping) fitted to ``(X, y)``, as flat arrays.
+
+    ``sample_weight`` (None: all 1) weighs the samples (:attr:`TrainingImage.weight`).
 
     ``settings`` supplies ``max_iter``, ``max_leaf_nodes``, ``max_depth``,
     ``learning_rate`` and ``l2_regularization`` (:class:`VerifierSettings`,
@@ -134,7 +136,9 @@ def fit_trees(X, y, settings, seed: int) -> Trees:
                                          learning_rate=settings.learning_rate,
                                          l2_regularization=settings.l2_regularization, early_stopping=False,
                                          random_state=seed)
-    return Trees.from_sklearn(clf.fit(X, y))
+    if sample_weight is not None and (np.asarray(sample_weight) == 1.0).all():
+        sample_weight = None
+    return Trees.from_sklearn(clf.fit(X, y, sample_weight=sample_weight))
 
 
 def calibration_runs(images, model, verifier: Verifier) -> list[tuple[np.ndarray, np.ndarray, int]]:
@@ -223,18 +227,21 @@ def train_verifier(images, model, settings: VerifierSettings | None = None, *, r
     n_cal = round(settings.calibration_fraction * len(images)) if len(images) > 4 else 0
     perm = rng.permutation(len(images))
     cal_idx = set(perm[:n_cal].tolist())
-    X, y, Xg, yg = [], [], [], []
+    X, y, w, Xg, yg, wg = [], [], [], [], [], []
     for k, img in enumerate(tqdm(images, desc="second stage: sampling", disable=not progress, unit="img")):
         (f, lab), (gf, glab) = image_samples(img, model, settings, rng)
         Xg.append(gf)
         yg.append(glab)
+        wg.append(np.full(len(glab), img.weight))
         if k not in cal_idx:
             X.append(f)
             y.append(lab)
+            w.append(np.full(len(lab), img.weight))
     X, y, Xg, yg = np.concatenate(X), np.concatenate(y), np.concatenate(Xg), np.concatenate(yg)
     if y.all() or not y.any() or yg.all() or not yg.any():
         raise ValueError("the training images give only one class of second-stage samples")
-    joint, ground = fit_trees(X, y, settings, seed), fit_trees(Xg, yg, settings, seed)
+    joint = fit_trees(X, y, settings, seed, np.concatenate(w))
+    ground = fit_trees(Xg, yg, settings, seed, np.concatenate(wg))
     verifier = Verifier(joint, ground, 0.0, settings.max_candidates, settings.candidate_threshold,
                         radius_rule=settings.radius_rule)
     cal = [images[i] for i in sorted(cal_idx)]

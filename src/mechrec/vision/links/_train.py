@@ -107,12 +107,13 @@ def train_links(images, model, settings: LinkSettings | None = None, *, rng=None
 
     settings = LinkSettings() if settings is None else settings
     seed = int(np.random.default_rng(rng).integers(2**31 - 1))
-    X, y = [], []
+    X, y, w = [], [], []
     for img in tqdm(images, desc="connections: sampling", disable=not progress, unit="img"):
         f, lab = image_pairs(img, model, settings)
         X.append(f)
         y.append(lab)
+        w.append(np.full(len(lab), img.weight))
     X, y = np.concatenate(X), np.concatenate(y)
     if y.all() or not y.any():
         raise ValueError("the training images give only one class of joint pairs (are their bodies annotated?)")
-    return LinkModel(fit_trees(X, y, settings, seed))
+    return LinkModel(fit_trees(X, y, settings, seed, np.concatenate(w)))
