@@ -63,3 +63,24 @@ def test_bad_inputs_exit_2(tmp_path, make_four_bar, capsys):
     assert main(["train", "--data", str(d), "--out", str(tmp_path / "m.npz"), "--degraded", "-1"]) == 2
     assert "--degraded: must be at least 0" in capsys.readouterr().err
     assert not (tmp_path / "m.npz").exists()
+
+
+def test_train_adds_real_figures_of_their_own_weight(tmp_path, make_four_bar, capsys):
+    d = _dataset(tmp_path, make_four_bar)
+    real = tmp_path / "real"
+    real.mkdir()
+    for k in (0, 1):  # two of the figures again, as a labelled real set
+        for ext in ("png", "json"):
+            (real / f"r{k}.{ext}").write_bytes((d / f"{k:04d}.{ext}").read_bytes())
+        ann = json.loads((real / f"r{k}.json").read_text())
+        (real / f"r{k}.json").write_text(json.dumps({**ann, "image": f"r{k}.png"}))
+    (tmp_path / "test.json").write_text(json.dumps({"train": ["r1"], "test": ["r0"]}))
+    out = tmp_path / "m.npz"
+    assert main(["train", "--data", str(d), "--real", str(real), "--real-split", str(tmp_path / "test.json"),
+                 "--real-weight", "2.5", "--out", str(out), "--no-progress", "--no-second-stage"]) == 0
+    m = DetectorModel.load(out)
+    assert m.info["n_images"] == 4 and m.info["n_real"] == 1 and m.info["real_weight"] == 2.5
+    assert "trained on 4 images (1 real)" in capsys.readouterr().out
+    assert main(["train", "--data", str(d), "--real-split", str(tmp_path / "test.json"),
+                 "--out", str(tmp_path / "n.npz"), "--no-progress"]) == 2
+    assert "--real-split needs --real" in capsys.readouterr().err

@@ -68,3 +68,24 @@ def test_training_is_deterministic_for_a_seed(make_four_bar):
     assert a.joint_bias == b.joint_bias
     c = train(imgs, cfg, s, rng=8)
     assert not np.array_equal(a.joint_weights, c.joint_weights)
+
+
+def test_an_images_weight_moves_the_model_and_weight_one_changes_nothing(make_four_bar):
+    from dataclasses import replace
+
+    from mechrec.vision.joints._train import WindowSet
+
+    rng = np.random.default_rng(1)
+    imgs = [make_four_bar(rng, radius=5.0)[1] for _ in range(2)]
+    s = TrainSettings(negatives_per_image=10, hard_rounds=1, hard_per_image=5, target_recall=None)
+    cfg = DetectorConfig()
+    plain = train(imgs, cfg, s, rng=7)
+    ones = train([replace(im, weight=1.0) for im in imgs], cfg, s, rng=7)
+    np.testing.assert_array_equal(plain.joint_weights, ones.joint_weights)
+    heavy = train([imgs[0], replace(imgs[1], weight=4.0)], cfg, s, rng=7)
+    assert not np.allclose(plain.joint_weights, heavy.joint_weights)
+    ws = WindowSet()
+    ws.add(np.ones((2, 3)), 1)
+    assert ws.arrays()[2] is None  # all of weight 1: the fit is the unweighted one
+    ws.add(np.ones((1, 3)), 0, 2.5)
+    np.testing.assert_array_equal(ws.arrays()[2], [1.0, 1.0, 2.5])
