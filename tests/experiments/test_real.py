@@ -89,6 +89,18 @@ def test_each_fold_is_scored_by_a_model_trained_without_it(tmp_path, monkeypatch
     assert info["n_runs"] == 3
     run_vision_folds(data, folds, tmp_path / "out", runs=1, synthetic=synth, workers=0, progress=False)
     assert len(trained) == 2  # the fold models are reused: a study resumes
+    diagnosis = json.loads((tmp_path / "out" / "diagnosis.json").read_text())
+    assert sorted(diagnosis) == ["a", "b", "c"] and diagnosis["a"]["true_joints"] == 4
+    # a second study beside the first: every measure as baseline -> this study
+    again = run_vision_folds(data, folds, tmp_path / "again", runs=1, model=default_model_path(), workers=0,
+                             progress=False, baseline=tmp_path / "out")
+    comparison = again["comparison"].read_text()
+    assert "| all | 3 |" in comparison and "| fold 2 | 2 |" in comparison and "| line-schematic | 3 |" in comparison
+    assert comparison.count("→") >= 3 * 5
+    assert "## Beside the baseline" in again["table3"].read_text()
+
+    with pytest.raises(InputError, match="no results"):
+        run_vision_folds(data, folds, tmp_path / "x", runs=1, model=default_model_path(), baseline=tmp_path)
 
 
 def test_group_measures_give_the_detectors_recall_and_precision_over_the_groups_images():

@@ -475,11 +475,14 @@ def figure6(path, frame, data_dir, model_path, *, max_images: int | None = 6, st
 
 def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out=None, model=None,
                degraded: int = 1, scheduler=None, workers: int = 2, batch_size: int = 10,
-               progress: bool = True) -> dict:
-    """Train both detector stages (unless ``model`` is given), run the study, write the report.
+               progress: bool = True, baseline=None) -> dict:
+    """Train both detector stages (unless ``model`` is given), run the study, write the report
+    (beside an earlier study's folder ``baseline`` when given, :func:`comparison_markdown`).
 
     Returns paths and numbers.
     """
+    if baseline is not None:
+        read_study(baseline)  # an unusable baseline fails before the work starts
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -497,16 +500,17 @@ def run_vision(data_dir, split, out, *, runs: int = 100, seed: int = 0, held_out
     title = f"Vision study: {Path(split).name}" + (f", held-out family {held_out}" if held_out else "")
     trained = (f"the given model {model}" if model else f"trained on the split's {len(train_stems)} training images")
     return _report(out, store, specs, data_dir, {s: model_path for s in test_stems}, title=title, trained=trained,
-                   wall=wall, progress=progress)
+                   wall=wall, progress=progress, baseline=baseline)
 
 
 LOST_ROWS = 8
 """Images per page of the lost-figure sheets (``lost-K.png``)."""
 
 
-def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall, progress) -> dict:
+def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall, progress, baseline=None) -> dict:
     """Read the study's runs back, diagnose each image with its model, write table3.md,
-    figure6.png and the sheets of lost figures (truth, detections, what was found)."""
+    diagnosis.json, figure6.png and the sheets of lost figures (truth, detections, what
+    was found); with ``baseline`` (an earlier study's folder) also comparison.md."""
     from tqdm import tqdm
 
     frame = store.read()
@@ -514,7 +518,13 @@ def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall
     stems = list(model_of)
     diagnosis = {s: diagnose(Path(data_dir) / f"{s}.json", model_of[s])
                  for s in tqdm(stems, desc="diagnosis", disable=not progress, unit="img")}
+    (out / "diagnosis.json").write_text(json.dumps(diagnosis, indent=1, default=_json_default), encoding="utf-8")
     md = report_markdown(frame, diagnosis, title=title, trained=trained)
+    if baseline is not None:
+        base_frame, base_diagnosis = read_study(baseline)
+        comparison = comparison_markdown(frame, diagnosis, base_frame, base_diagnosis, baseline=baseline)
+        (out / "comparison.md").write_text(comparison, encoding="utf-8")
+        md += "\n" + comparison
     lost = [s for s, g in frame.groupby("image", sort=False) if (g["rank"] != 1).any()]
     sheets = []
     for page, start in enumerate(range(0, len(lost), LOST_ROWS), start=1):
@@ -535,12 +545,86 @@ def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall
         same = [s for s in stems if model_of[s] == model_of[first]]
         figure6(out / "figure6.png", frame[frame["image"].isin(same)], data_dir, model_of[first])
     return {"table3": out / "table3.md", "figure6": out / "figure6.png", "measures": table3(frame),
-            "wall_s": wall, "n_runs": len(frame), "lost_sheets": [out / n for n in sheets]}
+            "wall_s": wall, "n_runs": len(frame), "lost_sheets": [out / n for n in sheets],
+            **({"comparison": out / "comparison.md"} if baseline is not None else {})}
+
+
+def _json_default(x):
+    """numpy scalars and arrays in a diagnosis as JSON numbers and lists."""
+    return x.tolist() if hasattr(x, "tolist") else str(x)
+
+
+def read_study(folder) -> tuple:
+    """An earlier vision study's runs (its ``results/`` store) and ``diagnosis.json``."""
+    from mechrec.errors import InputError
+    from mechrec.experiments._runner import ResultStore
+
+    folder = Path(folder)
+    diag = folder / "diagnosis.json"
+    if not (folder / "results").is_dir():
+        raise InputError("not a vision study folder (no results/)", path=folder)
+    if not diag.is_file():
+        raise InputError("the study has no diagnosis.json (re-run it to write one)", path=folder)
+    try:
+        diagnosis = json.loads(diag.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"unreadable diagnosis ({exc})", path=diag) from None
+    return ResultStore(folder / "results").read(), diagnosis
+
+
+def _measures(frame, diagnosis, stems) -> dict:
+    """Success, top-1 and top-5 over the runs of ``stems``, and the detector's recall and precision."""
+    g = frame[frame["image"].isin(stems)]
+    r = g["rank"].to_numpy()
+    recall, precision = detector_scores(diagnosis, list(stems))
+    return {"images": int(g["image"].nunique()), "success": float(np.mean(r > 0)) if len(r) else float("nan"),
+            "top1": float(np.mean(r == 1)) if len(r) else float("nan"),
+            "top5": float(np.mean((r >= 1) & (r <= 5))) if len(r) else float("nan"),
+            "recall": recall, "precision": precision}
+
+
+def comparison_markdown(frame, diagnosis, base_frame, base_diagnosis, *, baseline) -> str:
+    """This study beside an earlier one on the images both scored: overall, per fold,
+    style and drawing convention, each measure as *before → after*."""
+    common = sorted(set(frame["image"]) & set(base_frame["image"]))
+    frame, base_frame = frame[frame["image"].isin(common)], base_frame[base_frame["image"].isin(common)]
+
+    def cell(a, b, key):
+        if a[key] is None or b[key] is None:
+            return "—"
+        if key == "precision":
+            return f"{a[key]:.2f} → {b[key]:.2f}"
+        return f"{100 * a[key]:.1f} → {100 * b[key]:.1f}"
+
+    head = "| {} | images | success % | top-1 % | top-5 % | detector recall % | precision |"
+    rule = "|---|---:|---:|---:|---:|---:|---:|"
+    keys = ("success", "top1", "top5", "recall", "precision")
+
+    def row(name, stems):
+        a, b = _measures(base_frame, base_diagnosis, stems), _measures(frame, diagnosis, stems)
+        return f"| {name} | {b['images']} | " + " | ".join(cell(a, b, k) for k in keys) + " |"
+
+    lines = ["## Beside the baseline", "", f"Baseline: the study in `{baseline}`, on the {len(common)} images "
+             "both scored; each cell is *baseline → this study*.", "", head.format("part"), rule,
+             row("all", common)]
+    for column, name, multi in (("fold", "fold", False), ("style", "style", False),
+                                ("conventions", "drawing convention", True)):
+        if column not in frame:
+            continue
+        keys_of = frame.drop_duplicates("image").set_index("image")[column].fillna("").astype(str)
+        groups: dict[str, list[str]] = {}
+        for stem, value in keys_of.items():
+            for tag in (value.split(";") if multi else [value]):
+                if tag.strip():
+                    groups.setdefault(tag.strip(), []).append(stem)
+        lines += ["", head.format(name), rule]
+        lines += [row(tag, stems) for tag, stems in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0]))]
+    return "\n".join(lines) + "\n"
 
 
 def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, model=None, synthetic=None,
                      synthetic_split=None, real_weight: float = 3.0, degraded: int = 1, scheduler=None,
-                     workers: int = 2, batch_size: int = 10, progress: bool = True) -> dict:
+                     workers: int = 2, batch_size: int = 10, progress: bool = True, baseline=None) -> dict:
     """Score each fold of a source-split set (:func:`mechrec.experiments._real.read_folds`).
 
     Each fold is scored with a detector trained on the other folds' images plus the
@@ -551,11 +635,14 @@ def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, mode
     ``workers`` at a time, in processes of their own); or, with ``model``, every fold
     with that one model (a model that saw none of the set, such as the shipped one,
     scores every fold honestly). Runs of all folds share one resumable store; the
-    report gives Table 3 overall and per fold, source, topology and drawing convention.
+    report gives Table 3 overall and per fold, source, topology and drawing convention,
+    beside an earlier study's folder ``baseline`` when given (:func:`comparison_markdown`).
     """
     from mechrec.errors import InputError
     from mechrec.experiments._real import read_folds
 
+    if baseline is not None:
+        read_study(baseline)  # an unusable baseline fails before the work starts
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     spec = read_folds(folds)
@@ -587,7 +674,8 @@ def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, mode
     title = f"Vision study: {len(parts)} folds by source ({Path(folds).name})"
     trained = (f"the given model {model}, for every fold" if model else
                "per fold, trained on the other folds and the synthetic training images")
-    return _report(out, store, specs, data_dir, model_of, title=title, trained=trained, wall=wall, progress=progress)
+    return _report(out, store, specs, data_dir, model_of, title=title, trained=trained, wall=wall, progress=progress,
+                   baseline=baseline)
 
 
 def _train_folds(jobs: list[dict], *, workers: int, progress: bool) -> None:

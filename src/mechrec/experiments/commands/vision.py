@@ -8,6 +8,8 @@ run not at rank 1). With --folds (a source-split set such as data/real/) each fo
 scored with a model trained on the other folds (each real figure counting --real-weight
 times) plus --synthetic, or with --model; the fold models train --workers at a time.
 Results go to DIR/results/ (Parquet), so the same command resumes an interrupted study.
+With --baseline OLD (an earlier study's folder) DIR/comparison.md puts every measure
+beside OLD's, overall and per fold, style and drawing convention.
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ def configure(p):
     p.add_argument("--model", default=None, metavar="MODEL.npz", help="use this detector instead of training one")
     p.add_argument("--degraded", type=int, default=1, metavar="K",
                    help="when training: also on K degraded copies of each image (default 1, as mechrec train)")
+    p.add_argument("--baseline", default=None, metavar="DIR",
+                   help="an earlier study's --out folder: the report puts its numbers beside these "
+                        "(also written to OUT/comparison.md)")
     p.add_argument("--out", default="vision-study", metavar="DIR", help="output directory (default ./vision-study)")
     add_runner_arguments(p, batch_size=10)
 
@@ -58,6 +63,7 @@ def run(args) -> int:
     if args.model is not None and not Path(args.model).is_file():
         raise InputError("no such model file", path=args.model)
     common = dict(seed=args.seed, model=args.model, degraded=args.degraded, scheduler=args.scheduler,
+                  baseline=args.baseline,
                   workers=args.workers, batch_size=args.batch_size, progress=not args.no_progress)
     if args.folds:
         if args.held_out:
@@ -75,4 +81,6 @@ def run(args) -> int:
     print(info["figure6"])
     for sheet in info["lost_sheets"]:
         print(sheet)
+    if "comparison" in info:
+        print(info["comparison"])
     return 0
