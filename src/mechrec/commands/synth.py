@@ -7,6 +7,7 @@ Existing files are never replaced unless --force.
 
   mechrec synth --out data/synth --n 500 --seed 1
   mechrec synth --out data/synth --n 50 --styles outline colour --topologies four-bar
+  mechrec synth --out data/mix --n 600 --styles schematic outline colour plate scan modern
   mechrec synth --preset mech130 --out data/mech130   # 130 images + splits/
 """
 
@@ -32,7 +33,8 @@ def configure(p):
                    help="number of images (1..100000; not with --preset)")
     p.add_argument("--seed", type=seed, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--styles", nargs="+", metavar="STYLE",
-                   help="style families to draw from: schematic outline colour plate scan (default all)")
+                   help="style families to draw from: schematic outline colour plate scan, and modern "
+                        "(web figures: plots, simulators, CAD; only when named) (default the first five)")
     p.add_argument("--topologies", nargs="+", metavar="NAME",
                    help="atlas topologies, e.g. four-bar watt-ternary-ground eight-bar-03 "
                         "(default: 55%% four-bars, 35%% six-bars, 10%% eight-bars)")

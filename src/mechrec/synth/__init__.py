@@ -27,8 +27,14 @@ make_preset(name, out_dir, *, seed=0, ...)
     with split files (see :func:`make_preset`).
 STYLES
     Names of the style families: ``schematic``, ``outline``, ``colour``,
-    ``plate``, ``scan`` (described in :mod:`mechrec.synth._style`).
-sample_style(family, *, rng, width, height) -> Style
+    ``plate``, ``scan`` (described in :mod:`mechrec.synth._style`): the default mix.
+EXTRA_STYLES, ALL_STYLES
+    ``modern`` (what real figures on the web draw, :mod:`mechrec.synth._modern`),
+    drawn only when named; ALL_STYLES is both.
+MODERN_CONVENTIONS
+    The conventions a ``modern`` figure picks from (``render(..., conventions=[...])``
+    forces some); each figure lists those it drew in ``extra["conventions"]``.
+sample_style(family, *, rng, width, height, conventions=None) -> Style
     The concrete look of one image, drawn from its family.
 overlay(image, mechanism, *, pin_radius, distractors, title) -> PIL image
 overlay_file(path) / contact_sheet(paths, *, cols, cell, with_overlay) / annotation_files(folder, *, style)
@@ -45,16 +51,21 @@ Examples
 
 from mechrec.synth._dataset import PRESETS, default_mix, image_size, make_dataset, make_preset, render_example
 from mechrec.synth._geometry import GeometrySettings, four_bar_path, sample_mechanism
+from mechrec.synth._modern import MODERN_CONVENTIONS, ModernStyle
 from mechrec.synth._render import SUPERSAMPLE, render
 from mechrec.synth._show import annotation_files, contact_sheet, overlay, overlay_file
-from mechrec.synth._style import CLUTTER, STYLES, Style, sample_style
+from mechrec.synth._style import ALL_STYLES, CLUTTER, EXTRA_STYLES, STYLES, Style, sample_style
 
 __all__ = [
+    "ALL_STYLES",
     "CLUTTER",
+    "EXTRA_STYLES",
+    "MODERN_CONVENTIONS",
     "PRESETS",
     "STYLES",
     "SUPERSAMPLE",
     "GeometrySettings",
+    "ModernStyle",
     "Style",
     "annotation_files",
     "contact_sheet",

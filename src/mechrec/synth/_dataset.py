@@ -18,7 +18,7 @@ from mechrec.errors import InputError
 from mechrec.model import atlas, save_annotation
 from mechrec.synth._geometry import GeometrySettings, sample_mechanism
 from mechrec.synth._render import render
-from mechrec.synth._style import STYLES
+from mechrec.synth._style import ALL_STYLES, STYLES
 
 PRESETS = ("mech130",)
 
@@ -107,7 +107,8 @@ def make_dataset(out_dir, *, n: int, seed: int = 0, styles=None, topologies=None
     seed : int
         Image k uses child k of ``np.random.SeedSequence(seed).spawn(n)``.
     styles : sequence of str, optional
-        Style families to draw from (uniformly); default all of :data:`STYLES`.
+        Style families to draw from (uniformly), any of :data:`ALL_STYLES`; default
+        the five of :data:`STYLES` (``modern`` only when named).
     topologies : sequence of str, optional
         Atlas names (uniformly); default :func:`default_mix`.
     size : (width, height), optional
@@ -126,7 +127,7 @@ def make_dataset(out_dir, *, n: int, seed: int = 0, styles=None, topologies=None
     list of Annotation
     """
     styles = list(styles) if styles else list(STYLES)
-    _check(styles, STYLES, "style")
+    _check(styles, ALL_STYLES, "style")
     if topologies:
         _check(topologies, list(atlas()), "topology")
     if n < 1:

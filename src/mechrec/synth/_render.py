@@ -18,7 +18,7 @@ from mechrec.synth import _draw as dr
 from mechrec.synth._clutter import draw_clutter
 from mechrec.synth._geometry import plate_order
 from mechrec.synth._print import print_page
-from mechrec.synth._style import STYLES, Style, sample_style
+from mechrec.synth._style import ALL_STYLES, Style, sample_style
 
 SUPERSAMPLE = 2
 
@@ -257,7 +257,8 @@ def _draw_ground(c: Canvas) -> list[bool]:
 
 
 def render(mechanism: Mechanism, *, style: str | Style = "schematic", rng=None, width: int = 800,
-           height: int = 600, topology: str | None = None, effects: bool = True, clutter: bool = True):
+           height: int = 600, topology: str | None = None, effects: bool = True, clutter: bool = True,
+           conventions=None):
     """Draw ``mechanism`` as a textbook figure.
 
     Parameters
@@ -266,7 +267,7 @@ def render(mechanism: Mechanism, *, style: str | Style = "schematic", rng=None, 
         Joint positions in pixels of the ``width`` x ``height`` image (e.g. from
         :func:`~mechrec.synth.sample_mechanism`).
     style : str or Style
-        A family in :data:`~mechrec.synth.STYLES` (the look is drawn from it with
+        A family in :data:`~mechrec.synth.ALL_STYLES` (the look is drawn from it with
         ``rng``), or a concrete :class:`Style`.
     rng : int, Generator or None
     width, height : int
@@ -275,6 +276,10 @@ def render(mechanism: Mechanism, *, style: str | Style = "schematic", rng=None, 
     effects, clutter : bool
         Turn off the print effects (paper, blur, noise, JPEG, rotation) or the
         clutter (labels, arrows, dimension lines, ...), e.g. for tests.
+    conventions : sequence of str, optional
+        ``style='modern'`` only: conventions the figure must use (names of
+        :data:`mechrec.synth._modern.MODERN_CONVENTIONS`); the annotation of a
+        ``modern`` figure lists those it drew in ``extra["conventions"]``.
 
     Returns
     -------
@@ -289,9 +294,16 @@ def render(mechanism: Mechanism, *, style: str | Style = "schematic", rng=None, 
     """
     rng = np.random.default_rng(rng)
     if isinstance(style, str):
-        if style not in STYLES:
-            raise ValueError(f"unknown style {style!r}; known: {', '.join(STYLES)}")
-        style = sample_style(style, rng=rng, width=width, height=height)
+        if style not in ALL_STYLES:
+            raise ValueError(f"unknown style {style!r}; known: {', '.join(ALL_STYLES)}")
+        style = sample_style(style, rng=rng, width=width, height=height, conventions=conventions)
+    elif conventions:
+        raise ValueError("conventions go with a family name, not with a concrete Style")
+    if style.family == "modern":
+        from mechrec.synth._modern import render_modern
+
+        return render_modern(mechanism, style, rng=rng, width=width, height=height, topology=topology,
+                             effects=effects, clutter=clutter)
     mech = _snap(mechanism, SUPERSAMPLE)
     c = Canvas(mech, style, width, height, rng)
     if clutter:

@@ -24,6 +24,13 @@ Each image draws its own style from its family, so a family has variety inside
     outlines, small pins of any kind, hatched base lines; yellowed paper, scan
     shading, blur, noise, JPEG artefacts, slight rotation, a fragment of the
     neighbouring figure and a caption.
+``modern``
+    What real figures of the web draw (matplotlib plots, simulator and app
+    screenshots, CAD renders, sketches): each figure picks its own mix of pin
+    glyphs, link drawings, frames, marks that are not joints and page effects
+    from the conventions of ``data/real/manifest.csv`` (:data:`MODERN_CONVENTIONS`,
+    drawn by :mod:`mechrec.synth._modern`). Not in the default mix
+    (:data:`STYLES`): ask for it by name, e.g. ``--styles schematic ... modern``.
 """
 
 from __future__ import annotations
@@ -33,7 +40,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 STYLES = ("schematic", "outline", "colour", "plate", "scan")
-"""Names of the style families."""
+"""Names of the style families of the default mix (and of the MECH130 preset)."""
+
+EXTRA_STYLES = ("modern",)
+"""Style families drawn only when asked for by name (not in the default mix)."""
+
+ALL_STYLES = STYLES + EXTRA_STYLES
+"""Every style family :func:`sample_style` and the renderer know."""
 
 CLUTTER = ("letters", "link_numbers", "theta", "omega", "axes", "dimension", "coupler", "com",
            "fragment", "caption")
@@ -105,18 +118,28 @@ def _print(rng, *, clean: bool):
             "noise": rng.uniform(4, 12), "jpeg": int(rng.integers(25, 65)), "rotation": rng.uniform(-3, 3)}
 
 
-def sample_style(family: str, *, rng=None, width: int = 800, height: int = 600) -> Style:
+def sample_style(family: str, *, rng=None, width: int = 800, height: int = 600, conventions=None) -> Style:
     """Draw the look of one image from a style family.
 
     Parameters
     ----------
-    family : {'schematic', 'outline', 'colour', 'plate', 'scan'}
+    family : {'schematic', 'outline', 'colour', 'plate', 'scan', 'modern'}
     rng : int, Generator or None
     width, height : int
         Image size; stroke widths and pin sizes scale with ``min(width, height)``.
+    conventions : sequence of str, optional
+        ``modern`` only: conventions (names of :data:`MODERN_CONVENTIONS`) the
+        figure must use; each replaces the random pick of its group (a pin glyph,
+        a link drawing, a frame) or is added to the random marks and page effects.
     """
-    if family not in STYLES:
-        raise ValueError(f"unknown style {family!r}; known: {', '.join(STYLES)}")
+    if family not in ALL_STYLES:
+        raise ValueError(f"unknown style {family!r}; known: {', '.join(ALL_STYLES)}")
+    if family == "modern":
+        from mechrec.synth._modern import sample_modern
+
+        return sample_modern(rng=rng, width=width, height=height, conventions=conventions)
+    if conventions:
+        raise ValueError(f"conventions are for the 'modern' family, not {family!r}")
     rng = np.random.default_rng(rng)
     u = min(width, height) / 600.0
     black = (int(rng.integers(0, 40)),) * 3
