@@ -65,6 +65,9 @@ _P_ON = {"plates": 0.45, "translucent-plates": 0.4, "disc-crank": 0.06, "overlap
 """Probability of each modifier, mark and page convention (``path-curve``: given a coupler
 point; ``translucent-plates``: given plates)."""
 
+_UNSKETCHED = ("gui", "low-resolution", "translucent-plates", "disc-crank", "overlapping-bars")
+"""Conventions a hand sketch does not draw."""
+
 _COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (23, 190, 207),
             (230, 60, 140), (235, 200, 30), (40, 80, 190), (200, 40, 40), (130, 80, 40), (90, 90, 90))
 """Link colours of plotting libraries and simulators."""
@@ -122,8 +125,15 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
         return bool(rng.uniform() < _P_ON[name]) or name in force
 
     pin, link, ground = one(PINS, _P_PIN), one(LINKS, _P_LINK), one(GROUNDS, _P_GROUND)
+    # A sketch is drawn by hand: wobbly lines, no screen, no CAD. A random sketch
+    # gives way to forced conventions that a hand does not draw.
+    unsketched = set(_UNSKETCHED) | set(LINKS) - {"line-schematic"}
+    if pin == "hand-sketch" and "hand-sketch" not in force and unsketched & set(force):
+        pin = "filled-dots"
     if pin == "hand-sketch":
         link = "line-schematic"
+    elif link == "line-schematic" and "overlapping-bars" in force and not set(LINKS) & set(force):
+        link = "wide-bars"  # lines do not show one bar lying over another
     tags = {pin, link, ground}
     for name in LINK_EXTRAS + FRAMES + MARKS + PAGES:
         if on(name):
@@ -139,7 +149,7 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
     if "gui" not in force and "gui" in tags and rng.uniform() < 0.5:
         tags.discard("gui")
     if pin == "hand-sketch":
-        tags -= {"gui", "low-resolution", "translucent-plates", "disc-crank", "overlapping-bars"}
+        tags -= set(_UNSKETCHED)
     colour = "colour" in tags
     order = rng.permutation(len(_COLOURS))
     colours = tuple(_COLOURS[int(k)] for k in order[:4])
