@@ -9,8 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mechrec.synth import (ALL_STYLES, MODERN_CONVENTIONS, STYLES, make_dataset, render, render_example,
-                           sample_mechanism, sample_style)
+from mechrec.synth import (
+    ALL_STYLES,
+    MODERN_CONVENTIONS,
+    STYLES,
+    make_dataset,
+    render,
+    render_example,
+    sample_mechanism,
+    sample_style,
+)
 from mechrec.synth._modern import GROUNDS, LINK_EXTRAS, LINKS, MARKS, PAGES, PINS
 
 W, H = 360, 300
@@ -49,7 +57,7 @@ def _render(conventions, *, top="watt-ternary-ground", seed=5, mseed=5):
 @pytest.mark.parametrize("group", [PINS, LINKS, LINK_EXTRAS, GROUNDS, ("frame-bar",)])
 def test_forced_pins_links_and_frames_are_drawn_with_ink_at_every_joint(group):
     for name in group:
-        img, ann = _render([name])
+        _, ann = _render([name])
         assert name in ann.extra["conventions"], name
         if name == "no-pins":
             st = ann.extra["style_params"]
@@ -67,7 +75,7 @@ def test_forced_pins_links_and_frames_are_drawn_with_ink_at_every_joint(group):
 @pytest.mark.parametrize("group", [MARKS, PAGES])
 def test_forced_marks_and_page_conventions_are_drawn_and_their_pin_like_marks_listed(group):
     for name in group:
-        img, ann = _render([name], top="four-bar", mseed=3)
+        _, ann = _render([name], top="four-bar", mseed=3)
         assert name in ann.extra["conventions"], name
         if name in PIN_LIKE:
             assert ann.extra["distractors"], name
