@@ -55,15 +55,18 @@ PAGES = ("axes-grid", "gui", "low-resolution", "jpeg-artefacts")
 MODERN_CONVENTIONS = PINS + LINKS + LINK_EXTRAS + GROUNDS + FRAMES + MARKS + PAGES
 """Every convention a ``modern`` figure can draw, named as in ``data/real/manifest.csv``."""
 
-_P_PIN = (0.28, 0.12, 0.1, 0.18, 0.04, 0.08, 0.08, 0.12)
-_P_LINK = (0.35, 0.35, 0.18, 0.12)
-_P_GROUND = (0.5, 0.22, 0.22, 0.06)
-_P_ON = {"plates": 0.45, "translucent-plates": 0.4, "disc-crank": 0.06, "overlapping-bars": 0.45, "colour": 0.75,
-         "frame-bar": 0.5, "coupler-point": 0.4, "path-curve": 0.65, "centre-of-gravity": 0.08,
-         "vector-arrows": 0.2, "angle-arcs": 0.2, "dimension-lines": 0.1, "labels": 0.55, "table-or-text": 0.2,
-         "ghost-positions": 0.08, "axes-grid": 0.35, "gui": 0.2, "low-resolution": 0.12, "jpeg-artefacts": 0.1}
-"""Probability of each modifier, mark and page convention (``path-curve``: given a coupler
-point; ``translucent-plates``: given plates)."""
+_P_PIN = (0.3, 0.12, 0.08, 0.2, 0.04, 0.08, 0.07, 0.11)
+_P_LINK = (0.36, 0.38, 0.16, 0.10)
+_P_GROUND = (0.55, 0.2, 0.19, 0.06)
+_P_ON = {"plates": 0.4, "translucent-plates": 0.0, "disc-crank": 0.06, "overlapping-bars": 0.35, "colour": 0.78,
+         "frame-bar": 0.55, "coupler-point": 0.4, "path-curve": 0.75, "centre-of-gravity": 0.08,
+         "vector-arrows": 0.17, "angle-arcs": 0.2, "dimension-lines": 0.1, "labels": 0.58, "table-or-text": 0.22,
+         "ghost-positions": 0.08, "axes-grid": 0.38, "gui": 0.2, "low-resolution": 0.12, "jpeg-artefacts": 0.1}
+"""Probability of each modifier, mark and page convention, about as often as the real figures
+use it (rare ones more often). ``path-curve`` is given a coupler point; translucency is given
+plates (:data:`_P_TRANSLUCENT`)."""
+_P_TRANSLUCENT = 0.45
+"""Probability that the plates of a figure are translucent."""
 
 _UNSKETCHED = ("gui", "low-resolution", "translucent-plates", "disc-crank", "overlapping-bars")
 """Conventions a hand sketch does not draw."""
@@ -140,14 +143,12 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
             tags.add(name)
     if "translucent-plates" in tags:
         tags.add("plates")
-    if "plates" in tags and "plates" not in force and "translucent-plates" not in force and rng.uniform() < 0.4:
+    if "plates" in tags and "plates" not in force and rng.uniform() < _P_TRANSLUCENT:
         tags.add("translucent-plates")
     if "path-curve" in force:
         tags.add("coupler-point")
     elif "coupler-point" not in tags:
         tags.discard("path-curve")
-    if "gui" not in force and "gui" in tags and rng.uniform() < 0.5:
-        tags.discard("gui")
     if pin == "hand-sketch":
         tags -= set(_UNSKETCHED)
     colour = "colour" in tags
@@ -186,6 +187,7 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
     low = float(rng.uniform(2.0, 3.5)) if "low-resolution" in tags else 1.0
     jpeg = int(rng.integers(18, 50)) if "jpeg-artefacts" in tags else 0
     kept = tuple(c for c in MODERN_CONVENTIONS if c in tags)
+    ring = max(1.0, rng.uniform(0.07, 0.15) * radius) if pin == "hollow-rings" else stroke  # thin rims of large rings
     return ModernStyle(family="modern", link=link, plate="translucent" if "translucent-plates" in tags else "shaded",
                        pin=pin, ground=ground, stroke=float(stroke), bar=float(bar), pin_radius=float(radius),
                        ink=ink, colours=colours, plate_fill=plate_fill,
@@ -193,7 +195,7 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
                        clutter=(), paper=(255, 255, 255), shading=0.0,
                        blur=float(rng.uniform(0.3, 0.7)) if pin == "hand-sketch" else 0.0,
                        noise=float(rng.uniform(1, 4)) if pin == "hand-sketch" else 0.0, jpeg=jpeg, rotation=0.0,
-                       pin_stroke=float(max(1.0, 0.18 * radius) if pin == "hollow-rings" else stroke),
+                       pin_stroke=float(ring),
                        conventions=kept, background=background, pin_fill=pin_fill, frame_colour=frame,
                        low_res=low)
 
@@ -539,7 +541,7 @@ def _ground(pg: _Page) -> list[bool]:
     h = _symbol_size(c)
     ink = tuple(st.ink)
     w = max(c.stroke, 1.0)
-    hatch = st.ground == "hatched-ground" or c.rng.uniform() < 0.6
+    hatch = st.ground == "hatched-ground" or (st.ground == "triangle-ground" and c.rng.uniform() < 0.6)
     tri_fill = _mix(pg.colour(0), pg.bg, 0.5) if "colour" in pg.tags and c.rng.uniform() < 0.5 else pg.bg
     for j in np.flatnonzero(c.ground):
         j = int(j)
@@ -574,9 +576,12 @@ def _links(pg: _Page):
     c = pg.c
     order = [int(k) for k in c.rng.permutation(len(c.mech.bodies))]
     crank = _crank(c)
-    if "disc-crank" in pg.tags and crank is not None:
+    rad = 0.0
+    if crank is not None:
         g, o, _ = crank
         rad = np.linalg.norm(c.pos[o] - c.pos[g]) + max(c.bar / 2, c.r) + 3 * c.s
+    inside = crank is not None and np.all(c.pos[crank[0]] - rad >= 0) and np.all(c.pos[crank[0]] + rad <= c.img.size)
+    if "disc-crank" in pg.tags and inside:
         col = pg.colour(0)
         dr.disc(c.draw, c.pos[g], rad, fill=_mix(col, pg.bg, 0.6), outline=_edge(col, pg.dark),
                 width=max(1.0, c.stroke))
@@ -631,7 +636,7 @@ def _ghost(pg: _Page):
                 dr.capsule(c.draw, a, e, max(1.0, min(c.bar, 3 * c.s)), faint)
     rg = max(c.r, 3 * c.s)
     for j in range(len(q)):
-        if c.ground[j] or not _far(c, q[j], 2.5):
+        if pg.st.pin == "no-pins" or c.ground[j] or not _far(c, q[j], 2.5):
             continue
         dr.disc(c.draw, q[j], rg, fill=faint)
         c.distractors.append([*c.to_output(q[j]), float(round(rg) / c.s)])
