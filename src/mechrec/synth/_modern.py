@@ -12,7 +12,8 @@ Ground truth:
 
 * joints are the mechanism's joints, at the drawn glyph centres;
 * ``pin_radius`` is the drawn pin radius (for ``no-pins`` the bar half-width,
-  for ``tiny-dots`` their 3 px);
+  at least 2.5 px: lines without pins are drawn 5 px wide or more; for
+  ``tiny-dots`` their 3 px);
 * ``ground_symbols[j]`` is True where a hatched, triangle or block symbol is drawn
   at ground joint ``j``; a ``frame-bar`` alone is not a ground symbol (False), as
   the real labels have it;
@@ -169,6 +170,9 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
         bar = rng.uniform(9, 20) * u
     else:
         bar = rng.uniform(10, 26) * u
+    if pin == "no-pins" and link == "line-schematic":
+        # The bar half-width is the pin radius here; a detector scales figures by it.
+        bar = max(5.0, rng.uniform(5.0, 8.0) * u)
     stroke = max(1.0, rng.uniform(1.0, 2.4) * u)
     half = bar / 2 + (stroke if link == "outlined-bars" else 0.0)
     line = link == "line-schematic"
