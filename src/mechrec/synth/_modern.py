@@ -155,7 +155,8 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
     colour = "colour" in tags
     order = rng.permutation(len(_COLOURS))
     colours = tuple(_COLOURS[int(k)] for k in order[:4])
-    dark = ("gui" in tags and rng.uniform() < 0.4) or rng.uniform() < 0.04
+    dark = ("gui" in tags and rng.uniform() < 0.4) or ("axes-grid" in tags and rng.uniform() < 0.15) \
+        or rng.uniform() < 0.04
     if not colour:
         colours = (_grey(rng.integers(0, 60)),) if rng.uniform() < 0.7 else (_grey(rng.integers(60, 140)),)
         if dark:
@@ -178,12 +179,12 @@ def sample_modern(*, rng=None, width: int = 800, height: int = 600, conventions=
     line = link == "line-schematic"
     radius = {"filled-dots": (rng.uniform(2.0, 3.8) * half if line else rng.uniform(0.45, 0.9) * half),
               "lettered-discs": max(7.0 * u, 6.0, rng.uniform(0.9, 1.4) * half),
-              "concentric-rings": (rng.uniform(4, 9) * u if line else rng.uniform(0.7, 1.0) * half),
+              "concentric-rings": max(5.0, rng.uniform(4, 9) * u if line else rng.uniform(0.7, 1.0) * half),
               "hollow-rings": (rng.uniform(4, 8) * u if line else rng.uniform(2.0, 3.0) * half),
               "checker-discs": (rng.uniform(4, 7) * u if line else rng.uniform(0.7, 1.0) * half),
               "tiny-dots": 3.0, "hand-sketch": rng.uniform(4, 8) * u, "no-pins": half}[pin]
     if pin not in ("tiny-dots", "no-pins"):
-        radius = max(radius, 3.5)
+        radius = max(radius, 3.5)  # an inner ring needs 5 px (see concentric-rings)
     pin_fill = colours[int(rng.integers(len(colours)))] if colour and rng.uniform() < 0.4 else \
         (_grey(rng.integers(0, 150)) if not dark else _grey(rng.integers(150, 230)))
     frame = _COLOURS[int(rng.integers(len(_COLOURS)))] if colour else _grey(rng.integers(60, 160))
@@ -284,6 +285,9 @@ def _layout(mech: Mechanism, style: ModernStyle, rng, width: int, height: int):
         box[3] -= max(22.0, 0.07 * height)
         box[1] += 0.03 * height
         box[2] -= 0.03 * width
+        if rng.uniform() < 0.4:  # a plot title above the axes, as matplotlib draws it
+            gui["plot_title"] = max(14.0, 0.06 * height)
+            box[1] += gui["plot_title"]
     pad = max(3.0 * style.pin_radius + style.bar, 0.06 * min(width, height))
     pos = mech.positions
     lo, hi = pos.min(axis=0), pos.max(axis=0)
@@ -388,14 +392,57 @@ def _axes(pg: _Page):
     c.draw.rectangle([x0, y0, x1, y1], outline=ink, width=max(1, s))
     size = max(9.0, 0.8 * pg.st.font_size) * s
     f = dr.font("sans", size)
-    v0, dv = rng.choice([-100, -50, -2, 0, -1.0]), float(rng.choice([10, 20, 25, 0.5, 1]))
+    dv = float(rng.choice([10, 20, 25, 0.5, 1, 0.2]))
+    v0 = dv * int(rng.integers(-6, 1))  # ticks at round numbers
     for k, x in enumerate(xs):
         c.draw.line([(x, y1), (x, y1 + 4 * s)], fill=ink, width=max(1, s))
         c.draw.text((float(x), float(y1 + 6 * s)), f"{v0 + k * dv:g}", font=f, fill=ink, anchor="mt")
     for k, y in enumerate(ys):
         c.draw.line([(x0 - 4 * s, y), (x0, y)], fill=ink, width=max(1, s))
         c.draw.text((float(x0 - 6 * s), float(y)), f"{v0 + k * dv:g}", font=f, fill=ink, anchor="rm")
+    if "plot_title" in pg.gui:
+        title = str(rng.choice(["Four-bar linkage", "Linkage Animation", "Mechanism", "Position analysis"]))
+        if rng.uniform() < 0.5:
+            title = f"θ = {rng.integers(0, 360)}°" if rng.uniform() < 0.5 else f"t = {rng.uniform(0, 5):.2f} s"
+        c.draw.text(((x0 + x1) / 2, y0 - 0.5 * pg.gui["plot_title"] * s), title,
+                    font=dr.font("sans", 0.7 * pg.gui["plot_title"] * s), fill=ink, anchor="mm")
     pg.drawn.add("axes-grid")
+
+
+def _legend(pg: _Page):
+    """A plot legend in a free corner of the axes: a line in each link colour with the
+    pin glyph on it (the glyphs are pin-like: distractors)."""
+    c, s = pg.c, pg.c.s
+    names = ["Ground", "Crank", "Coupler", "Follower", "Rocker"][: min(4, len(c.mech.bodies) + 1)]
+    size = max(9.0, 0.8 * pg.st.font_size) * s
+    f = dr.font("sans", size)
+    row = max(1.5 * size, 2.6 * c.r)
+    line = max(2.2 * size, 3 * c.r)
+    W = line + 0.6 * size + max(c.draw.textlength(n, font=f) for n in names) + 0.8 * size
+    H = row * len(names) + 0.4 * size
+    x0, y0, x1, y1 = (v * s for v in pg.box)
+    m = 5 * s
+    cands = [(x1 - W - m, y0 + m), (x0 + m, y0 + m), (x1 - W - m, y1 - H - m), (x0 + m, y1 - H - m)]
+    grid = np.stack(np.meshgrid(np.linspace(0, W, 6), np.linspace(0, H, 4)), -1).reshape(-1, 2)
+    score = c.clearances(np.array([np.array(p) + grid for p in cands]))
+    best = int(np.argmax(score))
+    if score[best] < 3 * c.r + 4 * s:
+        return
+    px, py = cands[best]
+    c.draw.rectangle([px, py, px + W, py + H], fill=pg.bg, outline=_mix(pg.line_colour(), pg.bg, 0.6),
+                     width=max(1, s // 2 + 1))
+    marker = pg.st.pin if pg.st.pin in ("filled-dots", "hollow-rings", "concentric-rings", "tiny-dots") else None
+    for k, name in enumerate(names):
+        y = py + 0.2 * size + (k + 0.5) * row
+        a, b = np.array([px + 0.4 * size, y]), np.array([px + 0.4 * size + line, y])
+        col = tuple(pg.st.frame_colour) if k == 0 else pg.colour(k - 1)
+        dr.capsule(c.draw, a, b, max(1.0, min(c.bar, 0.5 * row)), col)
+        if marker:
+            mid = (a + b) / 2
+            _glyph(pg, mid, c.r, marker)
+            c.distractors.append([*c.to_output(mid), c.r / s])
+        c.draw.text((float(b[0] + 0.6 * size), float(y)), name, font=f, fill=pg.line_colour(), anchor="lm")
+    c.avoid.append((np.array([px + W / 2, py + H / 2]), float(np.hypot(W, H) / 2)))
 
 
 def _gui(pg: _Page):
@@ -584,7 +631,8 @@ def _links(pg: _Page):
     if crank is not None:
         g, o, _ = crank
         rad = np.linalg.norm(c.pos[o] - c.pos[g]) + max(c.bar / 2, c.r) + 3 * c.s
-    inside = crank is not None and np.all(c.pos[crank[0]] - rad >= 0) and np.all(c.pos[crank[0]] + rad <= c.img.size)
+    lo, hi = np.array(pg.box[:2]) * c.s, np.array(pg.box[2:]) * c.s
+    inside = crank is not None and np.all(c.pos[crank[0]] - rad >= lo) and np.all(c.pos[crank[0]] + rad <= hi)
     if "disc-crank" in pg.tags and inside:
         col = pg.colour(0)
         dr.disc(c.draw, c.pos[g], rad, fill=_mix(col, pg.bg, 0.6), outline=_edge(col, pg.dark),
@@ -839,7 +887,9 @@ def _labels(pg: _Page):
         if c.rng.uniform() < 0.35:
             for k, b in enumerate(c.mech.bodies):
                 mid = c.pos[list(b)].mean(axis=0)
-                label = f"Link{k + 2}" if c.rng.uniform() < 0.5 else str(k + 2)
+                pts = c.pos[list(b)]
+                length = float(np.linalg.norm(pts[1] - pts[0]) / c.s * c.rng.uniform(0.05, 0.3))
+                label = (f"Link{k + 2}", str(k + 2), f"{length:.1f}")[int(c.rng.integers(3))]
                 centre = place(c, mid, np.array([size * 0.6 * len(label), size]), near=c.half_width() + 0.2 * size)
                 dr.text(c.draw, centre, label, size=size * 0.9, kind="sans", fill=col)
         if hasattr(pg, "coupler") and "coupler-point" in pg.drawn:
@@ -965,6 +1015,8 @@ def render_modern(mechanism: Mechanism, style: ModernStyle, *, rng, width: int, 
     for p, letter in zip(c.pos, letters, strict=True):
         _glyph(pg, p, c.r, style.pin, letter)
     _labels(pg)
+    if "axes-grid" in tags and rng.uniform() < 0.3:
+        _legend(pg)
     if "table-or-text" in tags:
         _table(pg)
     small = c.img.reduce(SUPERSAMPLE)
