@@ -18,15 +18,15 @@ Ground truth:
   at ground joint ``j``; a ``frame-bar`` alone is not a ground symbol (False), as
   the real labels have it;
 * ``distractors`` lists ``[x, y, r]`` of every pin-like mark that is not a joint:
-  coupler points, centre-of-gravity marks, the pins of a ghost pose and the round
-  knobs of GUI sliders. Arrowheads, arcs, dimension lines, labels, tables and
+  coupler points, centre-of-gravity marks, the pins of a ghost pose, the markers
+  of a plot legend and the round knobs of GUI sliders. Arrowheads, arcs, dimension lines, labels, tables and
   grids are drawn clear of the joints and not listed (the real labels do not list
   them either), so a detector learns them as background.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -401,7 +401,8 @@ def _axes(pg: _Page):
         c.draw.line([(x0 - 4 * s, y), (x0, y)], fill=ink, width=max(1, s))
         c.draw.text((float(x0 - 6 * s), float(y)), f"{v0 + k * dv:g}", font=f, fill=ink, anchor="rm")
     if "plot_title" in pg.gui:
-        title = str(rng.choice(["Four-bar linkage", "Linkage Animation", "Mechanism", "Position analysis"]))
+        title = str(rng.choice(["Four-bar linkage" if len(c.pos) == 4 else "Six-bar linkage" if len(c.pos) == 7
+                                 else "Linkage", "Linkage Animation", "Mechanism", "Position analysis"]))
         if rng.uniform() < 0.5:
             title = f"θ = {rng.integers(0, 360)}°" if rng.uniform() < 0.5 else f"t = {rng.uniform(0, 5):.2f} s"
         c.draw.text(((x0 + x1) / 2, y0 - 0.5 * pg.gui["plot_title"] * s), title,
@@ -978,6 +979,13 @@ def render_modern(mechanism: Mechanism, style: ModernStyle, *, rng, width: int, 
 
     box, gui, mech = _layout(mechanism, style, rng, width, height)
     mech = _snap(mech, SUPERSAMPLE)
+    # Pins of neighbouring joints do not overlap: a large ring shrinks to 0.3 of the
+    # closest joint spacing (an inner ring keeps its 5 px).
+    pos = mech.positions
+    spacing = float(np.min(np.linalg.norm(pos[:, None] - pos[None], axis=-1) + 1e9 * np.eye(len(pos))))
+    cap = max(3.5, 0.3 * spacing, 5.0 if style.pin == "concentric-rings" else 0.0)
+    if style.pin not in ("tiny-dots", "no-pins") and style.pin_radius > cap:
+        style = replace(style, pin_radius=cap, pin_stroke=min(style.pin_stroke, max(1.0, 0.2 * cap)))
     c = Canvas(mech, style, width, height, rng)
     c.mono = False
     c.img = Image.new("RGB", c.img.size, tuple(style.background))
