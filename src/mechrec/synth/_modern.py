@@ -1023,7 +1023,7 @@ def render_modern(mechanism: Mechanism, style: ModernStyle, *, rng, width: int, 
     for p, letter in zip(c.pos, letters, strict=True):
         _glyph(pg, p, c.r, style.pin, letter)
     _labels(pg)
-    if "axes-grid" in tags and rng.uniform() < 0.3:
+    if "axes-grid" in tags and rng.uniform() < 0.3 and len(style.colours) > 1:  # a legend tells colours apart
         _legend(pg)
     if "table-or-text" in tags:
         _table(pg)
