@@ -48,6 +48,7 @@ LINK_EXTRAS = ("plates", "translucent-plates", "disc-crank", "overlapping-bars",
 GROUNDS = ("no-ground-symbol", "hatched-ground", "triangle-ground", "block-ground")
 """Ground symbols (one per figure; ``triangle-ground`` may add ``hatched-ground``)."""
 FRAMES = ("frame-bar",)
+"""A frame drawn between the ground pivots (independent of the ground symbol)."""
 MARKS = ("coupler-point", "path-curve", "centre-of-gravity", "vector-arrows", "angle-arcs", "dimension-lines",
          "labels", "table-or-text", "ghost-positions")
 """Marks that are not joints (any number)."""
@@ -310,7 +311,6 @@ class _Page:
         self.drawn: set[str] = {style.pin, style.link}
         self.bg = tuple(style.background)
         self.dark = self.bg[0] < 128
-        self.letters: list[str] = []
 
     def colour(self, k: int):
         return tuple(self.st.colours[k % len(self.st.colours)])
@@ -504,7 +504,7 @@ def _bar(pg: _Page, a, b, k: int, *, outline_pass: bool | None = None, width: fl
     col = tuple(colour or pg.colour(k))
     w = c.bar if width is None else width
     if st.pin == "hand-sketch":
-        _wobbly(c, a, b, w, col, c.rng, amp=rng_amp(c))
+        _wobbly(c, a, b, w, col, c.rng, amp=_wobble(c))
         return
     if st.link == "line-schematic":
         dr.capsule(c.draw, a, b, w, col)
@@ -525,7 +525,8 @@ def _bar(pg: _Page, a, b, k: int, *, outline_pass: bool | None = None, width: fl
         dr.capsule(c.draw, a, b, w, col)
 
 
-def rng_amp(c) -> float:
+def _wobble(c) -> float:
+    """How far a hand-drawn stroke wanders from the straight line: 0.5-1.5 output px, in canvas px."""
     return float(c.rng.uniform(0.5, 1.5) * c.s)
 
 
@@ -770,7 +771,6 @@ def _coupler_point(pg: _Page):
     c.distractors.append([*c.to_output(p), r / c.s])
     c.avoid.append((p, r))
     pg.drawn.add("coupler-point")
-    pg.letters.append("P")
 
 
 def _cog(pg: _Page):
