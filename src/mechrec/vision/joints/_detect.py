@@ -124,11 +124,12 @@ def combine(levels: list[Level], shape: tuple[int, int], stride: int) -> HeatMap
     return HeatMap(ys, xs, strength, best, np.array([lv.radius for lv in levels]))
 
 
-MAX_SEEDS = 1000
+MAX_SEEDS = 300
 """Mean shift starts from at most this many local maxima of a heat map, the strongest:
-the merge of converged modes costs memory quadratic in their number, and a permissive
-model (one calibrated for recall on figures with undrawn pins) can put tens of
-thousands of maxima above a low threshold. Recognition reads a few dozen candidates."""
+the merge of converged modes costs memory quadratic in their number and the climb time
+linear in it, and a permissive model (one calibrated for recall on figures with
+undrawn pins) can put tens of thousands of maxima above a low threshold. The second
+stage reads the 60 strongest modes."""
 
 
 def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int = 50,
