@@ -62,30 +62,83 @@ def _front_order(key: np.ndarray, ranks: np.ndarray) -> np.ndarray:
     return by_key[np.argsort(small[by_key], kind="stable")]
 
 
-def crowding_distance(f: np.ndarray, ranks: np.ndarray) -> np.ndarray:
+def _small(a: np.ndarray) -> np.ndarray:
+    """Non-negative ints as int16 when they fit (NumPy's stable sort of them is then a radix sort)."""
+    return a.astype(np.int16) if a.size and a.max() < 2**15 else a
+
+
+def value_codes(f: np.ndarray) -> np.ndarray:
+    """Each column of ``f`` ``(U, M)`` replaced by the rank of its value among the column's distinct values.
+
+    ``(M, U)`` int64 (one row per objective), 0 for a column's least value: codes
+    compare (and tie) as the values do, so sorting by them sorts by the values.
+    """
+    u, m = f.shape
+    codes = np.zeros((m, u), dtype=np.int64)
+    if u > 1:
+        flat = (np.argsort(f.T, axis=1) + u * np.arange(m)[:, None]).ravel()
+        ascending = f.T.ravel()[flat].reshape(m, u)
+        running = np.zeros((m, u), dtype=np.int64)
+        np.cumsum(ascending[:, 1:] != ascending[:, :-1], axis=1, out=running[:, 1:])
+        codes.ravel()[flat] = running.ravel()
+    return codes
+
+
+def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | None = None,
+                      rows: np.ndarray | None = None) -> np.ndarray:
     """Crowding distance of every point within its front, ``(P,)`` float.
 
     Boundary points of each front (per objective) get ``inf``; an objective that is
-    constant over a front adds nothing to that front's distances.
+    constant over a front adds nothing to that front's distances. Within a front,
+    points of equal value in an objective are taken in index order (a stable sort).
+
+    Parameters
+    ----------
+    f : (U, M) float ndarray
+        Objectives: of the points, or of the distinct points when ``rows`` is given.
+    ranks : (P,) int ndarray
+        The front of each point.
+    codes : (M, U) int ndarray, optional
+        :func:`value_codes` of ``f``, computed here when not given. Every objective is
+        sorted by (front, code) with radix sorts of small integers.
+    rows : (P,) int ndarray, optional
+        The row of ``f`` of each point (points of equal objectives share one); default
+        ``f`` has a row per point.
     """
-    p, m = f.shape
-    out = np.zeros(p)
+    u, m = f.shape
+    p = len(ranks)
     if p == 0:
-        return out
+        return np.zeros(0)
+    if codes is None:
+        codes = value_codes(f)
+    if rows is None:
+        rows = np.arange(p)
     # Sorted by (front, objective), the fronts occupy the same positions for every objective.
     sorted_ranks = np.sort(ranks)
     start = np.r_[True, sorted_ranks[1:] != sorted_ranks[:-1]]
     end = np.r_[start[1:], True]
     front = np.cumsum(start) - 1
-    for k in range(m):
-        order = _front_order(f[:, k], ranks)
-        fk = f[order, k]
-        span = (fk[end] - fk[start])[front]
-        d = np.zeros(p)
-        # interior points: (next - previous) / span; the first and last are boundaries anyway
-        np.divide(fk[2:] - fk[:-2], span[1:-1], out=d[1:-1], where=span[1:-1] > 0)
-        d[(start | end) & (span > 0)] = np.inf
-        out[order] += d
+    point_codes = codes[:, rows]
+    width = int(point_codes.max()) + 1
+    if width * (int(sorted_ranks[-1]) + 1) < 2**15:
+        order = np.argsort((ranks * width + point_codes).astype(np.int16), axis=1, kind="stable")
+    else:
+        by_code = np.argsort(_small(point_codes), axis=1, kind="stable")
+        by_front = np.argsort(_small(ranks)[by_code], axis=1, kind="stable")
+        order = np.take_along_axis(by_code, by_front, axis=1)
+    # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
+    objective = np.arange(m)[:, None]
+    fk = f.T.ravel()[(rows[order] + u * objective).ravel()].reshape(m, p)
+    span = (fk[:, end] - fk[:, start])[:, front]
+    d = np.zeros((m, p))
+    # interior points: (next - previous) / span; the first and last are boundaries anyway
+    np.divide(fk[:, 2:] - fk[:, :-2], span[:, 1:-1], out=d[:, 1:-1], where=span[:, 1:-1] > 0)
+    d[(start | end)[None, :] & (span > 0)] = np.inf
+    by_point = np.empty((m, p))
+    by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
+    out = by_point[0].copy()
+    for k in range(1, m):  # summed objective by objective, in order
+        out += by_point[k]
     # Fronts of one point, or constant in every objective: treat as boundary.
     single = np.bincount(ranks)[ranks] == 1
     out[single] = np.inf
@@ -125,13 +178,13 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
     """
     if inverse is None:
         ranks = truncated_ranks(f, n_best)
+        inverse = np.arange(len(f))
     else:
         ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))[inverse]
-        f = f[inverse]
     if not len(ranks):
         return np.zeros(0, dtype=np.int64), ranks
     cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
     needed = np.flatnonzero(ranks <= cut)
-    crowd = crowding_distance(f[needed], ranks[needed])
+    crowd = crowding_distance(f, ranks[needed], codes=value_codes(f), rows=inverse[needed])
     order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
