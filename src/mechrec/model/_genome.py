@@ -123,6 +123,10 @@ def neighbour_masks(edges: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+GROWN_MAX = 8
+"""Graphs of at most this many joints get their bodies from :func:`_grown_bodies`."""
+
+
 def _set_bits(mask: np.ndarray):
     """Passes over the set bits of ``mask`` ``(M,)`` int64, lowest first.
 
@@ -137,6 +141,70 @@ def _set_bits(mask: np.ndarray):
         rest ^= low
         more = np.flatnonzero(rest)
         rest, index = rest[more], index[more]
+
+
+_BYTE_BITS = np.array([[b for b in range(8) if v >> b & 1] + [0] * (8 - bin(v).count("1")) for v in range(256)],
+                      dtype=np.int64)
+"""``_BYTE_BITS[v, j]``: the position of the j-th lowest set bit of the byte ``v`` (0 beyond its last)."""
+
+
+def _bit_positions(mask: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every set bit of every entry of ``mask`` ``(M,)`` int64 whose bits are below ``n``.
+
+    Returns ``(index, position)``, one entry per set bit: the entry it belongs to and
+    its position, entry by entry and lowest bit first within an entry. The bits are
+    read a byte at a time from a table (few NumPy calls, whatever the number of bits).
+    """
+    nbytes = max(1, -(-n // 8))
+    octets = np.ascontiguousarray(mask, dtype="<i8").view(np.uint8).reshape(-1, 8)[:, :nbytes].ravel()
+    counts = np.bitwise_count(octets).astype(np.intp)
+    owner = np.repeat(np.arange(len(octets)), counts)  # the (entry, byte) of each set bit
+    within = np.arange(len(owner)) - (np.cumsum(counts) - counts)[owner]
+    position = _BYTE_BITS[octets[owner], within]
+    if nbytes == 1:
+        return owner, position
+    return owner // nbytes, position + 8 * (owner % nbytes)
+
+
+def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
+    """:func:`edge_bodies` by growing every clique from its edges (the faster search on few joints).
+
+    A clique grows by one joint at a time, a joint above its highest that is
+    adjacent to all its members, so each clique is reached once; it is maximal when
+    no joint at all is adjacent to all its members. Breadth first over the whole
+    population, one level per clique size, on bit masks of the members and of their
+    common neighbours.
+    """
+    p = len(edges)
+    owner, edge = np.nonzero(edges)
+    nbr = neighbour_masks(edges, n).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
+    rows, cols = edge_pairs(n)
+    one = np.int64(1)
+    low, top = rows[edge].astype(np.int64), cols[edge].astype(np.int64)
+    base = owner * n  # clique -> its individual's row of nbr
+    common = nbr[base + low] & nbr[base + top]
+    maximal = common == 0  # edges that are bodies of their own
+    found_base, found_mask = [base[maximal]], [(one << low[maximal]) | (one << top[maximal])]
+    members = [base[maximal] + low[maximal], base[maximal] + top[maximal]]
+    clique = (one << low) | (one << top)
+    while True:
+        grow = common & -(one << (top + 1))  # common neighbours above the highest member
+        live = np.flatnonzero(grow)
+        if not len(live):
+            break
+        parent, top = _bit_positions(grow[live], n)
+        parent = live[parent]
+        base = base[parent]
+        clique = clique[parent] | (one << top)
+        common = common[parent] & nbr[base + top]
+        maximal = common == 0
+        found_base.append(base[maximal])
+        found_mask.append(clique[maximal])
+        member, joint = _bit_positions(clique[maximal], n)
+        members.append(base[maximal][member] + joint)
+    owner = np.concatenate(found_base) // n
+    counts = np.bincount(np.concatenate(members), minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
+    return PopulationBodies(owner, np.concatenate(found_mask), np.bincount(owner, minlength=p), counts)
 
 
 def population_bodies(adj: np.ndarray) -> PopulationBodies:
@@ -171,6 +239,8 @@ def edge_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
     if not edges.any():
         zero = np.zeros(0, np.int64)
         return PopulationBodies(zero, zero, np.zeros(p, np.int64), np.zeros((p, n), np.int64))
+    if n <= GROWN_MAX:
+        return _grown_bodies(edges, n)
     nbr2 = neighbour_masks(edges, n)  # nbr2[i, v]: neighbours of joint v in individual i
     nbr = nbr2.ravel()
     degree = np.bitwise_count(nbr2)
