@@ -152,10 +152,21 @@ def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
     return sj + rng.normal(0.0, sigma, sj.shape), sc + rng.normal(0.0, sigma, sc.shape)
 
 
-def _minimised(canon, n, satisfied, sj, sc) -> np.ndarray:
+def _bit_counts(words: np.ndarray, n: int, length: int) -> tuple[np.ndarray, np.ndarray]:
+    """Numbers of joint bits and of edge bits set in each row of packed genomes ``(P, W)`` (:func:`packed_genomes`)."""
+    joints = np.zeros((1, length), dtype=bool)
+    joints[0, :n] = True
+    joint_words = packed_genomes(joints)
+    edge_words = packed_genomes(~joints)
+    used = np.bitwise_count(words & joint_words), np.bitwise_count(words & edge_words)
+    return tuple(u.sum(axis=1, dtype=np.int64) if u.shape[1] > 1 else u[:, 0].astype(np.int64) for u in used)
+
+
+def _minimised(canon, words, n, satisfied, sj, sc) -> np.ndarray:
+    """The minimised objectives ``(U, 5)`` of canonical genomes with their words and constraints ``(U, 4)``."""
     f = np.empty((len(canon), 5))
-    f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc)
-    f[:, 4] = satisfied.mean(axis=1)
+    f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc, _bit_counts(words, n, canon.shape[1]))
+    f[:, 4] = np.bitwise_count(satisfied.view(np.uint32)[:, 0]) / 4  # the fraction that hold (bools are 0/1 bytes)
     return f * SIGNS
 
 
@@ -193,7 +204,7 @@ def _survivors(group: _Evaluated, mu: int, memo: ConstraintMemo, problem: Proble
     sat[carried] = group.sat[first[carried]]
     new = ~carried
     sat[new] = memo.lookup(canon[new], group.words[first[new]], None if keys is None else keys[new])
-    f = _minimised(canon, problem.n, sat, *_noisy(problem, sigma, rng))
+    f = _minimised(canon, group.words[first], problem.n, sat, *_noisy(problem, sigma, rng))
     keep, ranks = select_best(f, mu, inverse=inverse)
     return group.take(keep, sat[inverse[keep]]), ranks
 

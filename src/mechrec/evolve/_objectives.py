@@ -117,12 +117,16 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     return out
 
 
-def _used_and_unused(mask: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Means of ``values`` over the set and the unset entries of each row of ``mask``."""
+def _used_and_unused(mask: np.ndarray, values: np.ndarray, used: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Means of ``values`` over the set and the unset entries of each row of ``mask``.
+
+    ``used`` is the number of set entries of each row, counted here when not given.
+    """
     least = values.min() if values.size else 0.0
     # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others.
     used_sum = np.einsum("ij,j->i", mask, values) if mask.shape[1] else np.zeros(len(mask))
-    used = np.count_nonzero(mask, axis=1)
+    if used is None:
+        used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used
     unused_sum = values.sum() - used_sum
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -135,11 +139,14 @@ def strength_objectives(pop: np.ndarray, joint_strength: np.ndarray, connection_
     return _strengths(*masked_edges(pop, len(joint_strength)), joint_strength, connection_strength)
 
 
-def _strengths(active, edges, joint_strength, connection_strength) -> np.ndarray:
-    """:func:`strength_objectives` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
+def _strengths(active, edges, joint_strength, connection_strength, counts=(None, None)) -> np.ndarray:
+    """:func:`strength_objectives` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``.
+
+    ``counts`` are the numbers of active joints and of edges of each individual when known.
+    """
     out = np.empty((len(active), 4))
-    out[:, 0], out[:, 2] = _used_and_unused(active, joint_strength)
-    out[:, 1], out[:, 3] = _used_and_unused(edges, connection_strength)
+    out[:, 0], out[:, 2] = _used_and_unused(active, joint_strength, counts[0])
+    out[:, 1], out[:, 3] = _used_and_unused(edges, connection_strength, counts[1])
     return out
 
 

@@ -23,7 +23,8 @@ def pareto_ranks(f: np.ndarray) -> np.ndarray:
     return np.asarray(moocore.pareto_rank(f), dtype=np.int64)
 
 
-def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | None = None) -> np.ndarray:
+def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | None = None,
+                    by_first: np.ndarray | None = None) -> np.ndarray:
     """Fronts of the points of ``f`` as far as the best ``n_best`` points need, ``(P,)`` int.
 
     Fronts are exact up to the first front at which at least ``n_best`` points are
@@ -33,14 +34,17 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     peeled off with :func:`moocore.is_nondominated` (keeping duplicates), at most
     :data:`PEEL_FRONTS` times, and the rest is ranked in one call. The points are
     handed to moocore sorted by the first objective, which makes its scan about
-    twice as fast (a front does not depend on the order of the points).
+    twice as fast (a front does not depend on the order of the points); ``by_first``
+    is that order when known.
     """
     import moocore
 
     p = len(f)
     ranks = np.zeros(p, dtype=np.int64)
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
-    rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
+    if by_first is None:
+        by_first = np.argsort(f[:, 0]) if p else np.arange(0)
+    rest = by_first  # kept in this order as fronts are peeled off
     filled = 0
     for front in range(PEEL_FRONTS):
         if filled >= n_best or not len(rest):
@@ -58,8 +62,9 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
 def _front_order(key: np.ndarray, ranks: np.ndarray) -> np.ndarray:
     """``np.lexsort((key, ranks))``: stable by ``key``, then stable by front (a radix sort of small ints)."""
     by_key = np.argsort(key, kind="stable")
-    small = ranks.astype(np.int16) if len(ranks) and ranks.max() < 2**15 else ranks
-    return by_key[np.argsort(small[by_key], kind="stable")]
+    if not len(ranks) or ranks.min() == ranks.max():
+        return by_key
+    return by_key[np.argsort(_small(ranks)[by_key], kind="stable")]
 
 
 def _small(a: np.ndarray) -> np.ndarray:
@@ -67,21 +72,23 @@ def _small(a: np.ndarray) -> np.ndarray:
     return a.astype(np.int16) if a.size and a.max() < 2**15 else a
 
 
-def value_codes(f: np.ndarray) -> np.ndarray:
+def value_codes(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each column of ``f`` ``(U, M)`` replaced by the rank of its value among the column's distinct values.
 
-    ``(M, U)`` int64 (one row per objective), 0 for a column's least value: codes
-    compare (and tie) as the values do, so sorting by them sorts by the values.
+    Returns the codes ``(M, U)`` int64 (one row per objective, 0 for a column's least
+    value: codes compare and tie as the values do, so sorting by them sorts by the
+    values) and the order ``(M, U)`` that sorts each column (``np.argsort`` of it).
     """
     u, m = f.shape
     codes = np.zeros((m, u), dtype=np.int64)
+    order = np.argsort(f.T, axis=1)
     if u > 1:
-        flat = (np.argsort(f.T, axis=1) + u * np.arange(m)[:, None]).ravel()
+        flat = (order + u * np.arange(m)[:, None]).ravel()
         ascending = f.T.ravel()[flat].reshape(m, u)
         running = np.zeros((m, u), dtype=np.int64)
         np.cumsum(ascending[:, 1:] != ascending[:, :-1], axis=1, out=running[:, 1:])
         codes.ravel()[flat] = running.ravel()
-    return codes
+    return codes, order
 
 
 def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | None = None,
@@ -110,13 +117,15 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     if p == 0:
         return np.zeros(0)
     if codes is None:
-        codes = value_codes(f)
+        codes = value_codes(f)[0]
     if rows is None:
         rows = np.arange(p)
     # Sorted by (front, objective), the fronts occupy the same positions for every objective.
     sorted_ranks = np.sort(ranks)
-    start = np.r_[True, sorted_ranks[1:] != sorted_ranks[:-1]]
-    end = np.r_[start[1:], True]
+    start = np.ones(p, dtype=bool)
+    np.not_equal(sorted_ranks[1:], sorted_ranks[:-1], out=start[1:])
+    end = np.ones(p, dtype=bool)
+    end[:-1] = start[1:]
     front = np.cumsum(start) - 1
     point_codes = codes[:, rows]
     width = int(point_codes.max()) + 1
@@ -129,11 +138,14 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
     objective = np.arange(m)[:, None]
     fk = f.T.ravel()[(rows[order] + u * objective).ravel()].reshape(m, p)
-    span = (fk[:, end] - fk[:, start])[:, front]
-    d = np.zeros((m, p))
+    span = fk[:, end] - fk[:, start]  # (M, fronts)
+    boundary = np.where(span > 0, np.inf, 0.0)
+    span[span == 0] = np.inf  # an objective constant over a front: its interior points get 0
+    d = np.empty((m, p))
     # interior points: (next - previous) / span; the first and last are boundaries anyway
-    np.divide(fk[:, 2:] - fk[:, :-2], span[:, 1:-1], out=d[:, 1:-1], where=span[:, 1:-1] > 0)
-    d[(start | end)[None, :] & (span > 0)] = np.inf
+    np.divide(fk[:, 2:] - fk[:, :-2], span if span.shape[1] == 1 else span[:, front[1:-1]], out=d[:, 1:-1])
+    edges = np.flatnonzero(start | end)
+    d[:, edges] = boundary[:, front[edges]]
     by_point = np.empty((m, p))
     by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
     out = by_point[0].copy()
@@ -176,15 +188,17 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
         Indices into the population, best first.
     ranks : (n_best,) int ndarray
     """
+    codes, by_value = value_codes(f)
     if inverse is None:
-        ranks = truncated_ranks(f, n_best)
+        ranks = truncated_ranks(f, n_best, by_first=by_value[0])
         inverse = np.arange(len(f))
     else:
-        ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))[inverse]
+        ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)),
+                                by_first=by_value[0])[inverse]
     if not len(ranks):
         return np.zeros(0, dtype=np.int64), ranks
     cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
     needed = np.flatnonzero(ranks <= cut)
-    crowd = crowding_distance(f, ranks[needed], codes=value_codes(f), rows=inverse[needed])
+    crowd = crowding_distance(f, ranks[needed], codes=codes, rows=inverse[needed])
     order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
