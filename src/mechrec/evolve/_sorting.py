@@ -13,6 +13,13 @@ import numpy as np
 PEEL_FRONTS = 8
 """:func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
 
+FIRST_FRONT_SHARE = 1 / 3.5
+""":func:`truncated_ranks` ranks the rest at once when the first front fills less than this share of the points needed.
+
+The later fronts are lighter than the first, so the points needed then take
+about eight fronts or more, which one call ranks faster than peeling them.
+"""
+
 
 def pareto_ranks(f: np.ndarray) -> np.ndarray:
     """0-based front of each point of ``f`` ``(P, M)`` (minimisation)."""
@@ -32,10 +39,12 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     point beyond it gets that front + 1 (a lower bound of its true front).
     Cheaper than :func:`pareto_ranks` when few fronts fill ``n_best``: each front is
     peeled off with :func:`moocore.is_nondominated` (keeping duplicates), at most
-    :data:`PEEL_FRONTS` times, and the rest is ranked in one call. The points are
-    handed to moocore sorted by the first objective, which makes its scan about
-    twice as fast (a front does not depend on the order of the points); ``by_first``
-    is that order when known.
+    :data:`PEEL_FRONTS` times, and the rest is ranked in one call; the rest is ranked
+    at once after the first front when it fills less than :data:`FIRST_FRONT_SHARE`
+    of ``n_best`` (and from the start when every point is needed). The
+    points are handed to moocore sorted by the first objective, which makes its scan
+    about twice as fast (a front does not depend on the order of the points);
+    ``by_first`` is that order when known.
     """
     import moocore
 
@@ -46,16 +55,18 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
         by_first = np.argsort(f[:, 0]) if p else np.arange(0)
     rest = by_first  # kept in this order as fronts are peeled off
     filled = 0
-    for front in range(PEEL_FRONTS):
-        if filled >= n_best or not len(rest):
-            ranks[rest] = front
-            return ranks
-        nd = moocore.is_nondominated(f[rest], keep_weakly=True)
-        ranks[rest[nd]] = front
-        filled += int(weight[rest[nd]].sum())
-        rest = rest[~nd]
+    front = 0
+    if n_best < weight.sum():
+        while front < PEEL_FRONTS and filled < n_best and len(rest):
+            if front == 1 and filled < FIRST_FRONT_SHARE * n_best:
+                break
+            nd = moocore.is_nondominated(f[rest], keep_weakly=True)
+            ranks[rest[nd]] = front
+            filled += int(weight[rest[nd]].sum())
+            rest = rest[~nd]
+            front += 1
     if len(rest):
-        ranks[rest] = PEEL_FRONTS + pareto_ranks(f[rest]) if filled < n_best else PEEL_FRONTS
+        ranks[rest] = front + pareto_ranks(f[rest]) if filled < n_best else front
     return ranks
 
 
