@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.model import edge_pairs, population_kutzbach
+from mechrec.model import edge_pairs
 from mechrec.model._genome import edge_bodies
 
 OBJECTIVES = ("f1", "f2", "f3", "f4", "f5")
@@ -100,18 +100,27 @@ def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
 
 
 def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.ndarray:
-    """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
+    """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``.
+
+    Mobility is :func:`mechrec.model.population_kutzbach` written out on the
+    bodies' counts: a joint on k bodies (one more if grounded) contributes k - 1
+    joint connections, and a grounded joint adds the frame as a body.
+    """
     n = problem.n
     rows, cols = edge_pairs(n)
     bodies = edge_bodies(edges, n)
-    mobility = population_kutzbach(active, bodies, problem.ground)
     counts = bodies.counts
-    flagged = False if problem.ground is None else problem.ground[None, :]
-    grounded = active & (counts > 0) & ((counts == 1) | flagged)
+    on_body = counts > 0  # an edge's joints are active (edges are masked)
+    grounded = counts == 1
+    if problem.ground is not None:
+        grounded |= on_body & problem.ground[None, :]
+    frame = grounded.any(axis=1)
+    n_bodies = bodies.n_bodies + frame
+    connections = (counts + grounded).sum(axis=1) - on_body.sum(axis=1)
     out = np.empty((len(active), 4), dtype=bool)
-    out[:, 0] = mobility == 1
-    out[:, 1] = ~(active & (counts == 0)).any(axis=1)
-    out[:, 2] = bodies.n_bodies + grounded.any(axis=1) >= 4
+    out[:, 0] = 3 * (n_bodies - 1) - 2 * connections == 1
+    out[:, 1] = ~(active & ~on_body).any(axis=1)
+    out[:, 2] = n_bodies >= 4
     close = np.flatnonzero(problem.close)  # only the close pairs can break (iv)
     out[:, 3] = ~(active[:, rows[close]] & active[:, cols[close]]).any(axis=1)
     return out

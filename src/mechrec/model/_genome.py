@@ -175,19 +175,22 @@ def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
     population, one level per clique size, on bit masks of the members and of their
     common neighbours.
     """
-    p = len(edges)
-    owner, edge = np.nonzero(edges)
+    p, e = edges.shape
+    owner, edge = np.divmod(np.flatnonzero(edges), e)
     nbr = neighbour_masks(edges, n).ravel()  # nbr[i * n + v]: neighbours of joint v in individual i
     rows, cols = edge_pairs(n)
     one = np.int64(1)
-    low, top = rows[edge].astype(np.int64), cols[edge].astype(np.int64)
     base = owner * n  # clique -> its individual's row of nbr
-    common = nbr[base + low] & nbr[base + top]
-    maximal = common == 0  # edges that are bodies of their own
-    found_base, found_mask = [base[maximal]], [(one << low[maximal]) | (one << top[maximal])]
-    members = [base[maximal] + low[maximal], base[maximal] + top[maximal]]
-    clique = (one << low) | (one << top)
+    top = cols[edge].astype(np.int64)  # the highest member
+    members = np.stack([base + rows[edge], base + top], axis=1)  # (cliques, size): the members' rows of nbr
+    clique = (one << rows[edge]) | (one << top)
+    common = nbr[members[:, 0]] & nbr[members[:, 1]]
+    found_base, found_mask, found_members = [], [], []
     while True:
+        maximal = common == 0
+        found_base.append(base[maximal])
+        found_mask.append(clique[maximal])
+        found_members.append(members[maximal].ravel())
         grow = common & -(one << (top + 1))  # common neighbours above the highest member
         live = np.flatnonzero(grow)
         if not len(live):
@@ -195,15 +198,11 @@ def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
         parent, top = _bit_positions(grow[live], n)
         parent = live[parent]
         base = base[parent]
+        members = np.concatenate([members[parent], (base + top)[:, None]], axis=1)
         clique = clique[parent] | (one << top)
         common = common[parent] & nbr[base + top]
-        maximal = common == 0
-        found_base.append(base[maximal])
-        found_mask.append(clique[maximal])
-        member, joint = _bit_positions(clique[maximal], n)
-        members.append(base[maximal][member] + joint)
     owner = np.concatenate(found_base) // n
-    counts = np.bincount(np.concatenate(members), minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
+    counts = np.bincount(np.concatenate(found_members), minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
     return PopulationBodies(owner, np.concatenate(found_mask), np.bincount(owner, minlength=p), counts)
 
 
