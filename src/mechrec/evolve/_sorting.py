@@ -30,8 +30,7 @@ def pareto_ranks(f: np.ndarray) -> np.ndarray:
     return np.asarray(moocore.pareto_rank(f), dtype=np.int64)
 
 
-def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | None = None,
-                    by_first: np.ndarray | None = None) -> np.ndarray:
+def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | None = None) -> np.ndarray:
     """Fronts of the points of ``f`` as far as the best ``n_best`` points need, ``(P,)`` int.
 
     Fronts are exact up to the first front at which at least ``n_best`` points are
@@ -43,17 +42,14 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     at once after the first front when it fills less than :data:`FIRST_FRONT_SHARE`
     of ``n_best`` (and from the start when every point is needed). The
     points are handed to moocore sorted by the first objective, which makes its scan
-    about twice as fast (a front does not depend on the order of the points);
-    ``by_first`` is that order when known.
+    about twice as fast (a front does not depend on the order of the points).
     """
     import moocore
 
     p = len(f)
     ranks = np.zeros(p, dtype=np.int64)
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
-    if by_first is None:
-        by_first = np.argsort(f[:, 0]) if p else np.arange(0)
-    rest = by_first  # kept in this order as fronts are peeled off
+    rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
     filled = 0
     front = 0
     if n_best < weight.sum():
@@ -83,23 +79,21 @@ def _small(a: np.ndarray) -> np.ndarray:
     return a.astype(np.int16) if a.size and a.max() < 2**15 else a
 
 
-def value_codes(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def value_codes(f: np.ndarray) -> np.ndarray:
     """Each column of ``f`` ``(U, M)`` replaced by the rank of its value among the column's distinct values.
 
-    Returns the codes ``(M, U)`` int64 (one row per objective, 0 for a column's least
-    value: codes compare and tie as the values do, so sorting by them sorts by the
-    values) and the order ``(M, U)`` that sorts each column (``np.argsort`` of it).
+    ``(M, U)`` int64 (one row per objective), 0 for a column's least value: codes
+    compare and tie as the values do, so sorting by them sorts by the values.
     """
     u, m = f.shape
     codes = np.zeros((m, u), dtype=np.int64)
-    order = np.argsort(f.T, axis=1)
     if u > 1:
-        flat = (order + u * np.arange(m)[:, None]).ravel()
+        flat = (np.argsort(f.T, axis=1) + u * np.arange(m)[:, None]).ravel()
         ascending = f.T.ravel()[flat].reshape(m, u)
         running = np.zeros((m, u), dtype=np.int64)
         np.cumsum(ascending[:, 1:] != ascending[:, :-1], axis=1, out=running[:, 1:])
         codes.ravel()[flat] = running.ravel()
-    return codes, order
+    return codes
 
 
 def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | None = None,
@@ -128,7 +122,7 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     if p == 0:
         return np.zeros(0)
     if codes is None:
-        codes = value_codes(f)[0]
+        codes = value_codes(f)
     if rows is None:
         rows = np.arange(p)
     # Sorted by (front, objective), the fronts occupy the same positions for every objective.
@@ -199,17 +193,20 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
         Indices into the population, best first.
     ranks : (n_best,) int ndarray
     """
-    codes, by_value = value_codes(f)
     if inverse is None:
-        ranks = truncated_ranks(f, n_best, by_first=by_value[0])
         inverse = np.arange(len(f))
+        distinct_ranks = truncated_ranks(f, n_best)
     else:
-        ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)),
-                                by_first=by_value[0])[inverse]
+        distinct_ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))
+    ranks = distinct_ranks[inverse]
     if not len(ranks):
         return np.zeros(0, dtype=np.int64), ranks
     cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
     needed = np.flatnonzero(ranks <= cut)
-    crowd = crowding_distance(f, ranks[needed], codes=codes, rows=inverse[needed])
+    # crowding needs the distinct points of those fronts only, renumbered
+    kept = np.flatnonzero(distinct_ranks <= cut)
+    renumber = np.zeros(len(f), dtype=np.intp)
+    renumber[kept] = np.arange(len(kept))
+    crowd = crowding_distance(f[kept], ranks[needed], rows=renumber[inverse[needed]])
     order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
