@@ -60,6 +60,30 @@ def packed_genomes(canon: np.ndarray) -> np.ndarray:
     return words.view(np.uint64)
 
 
+def _distinct_words(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`distinct_rows` of one word per row ``(P,)``, the words being the keys.
+
+    ``np.unique`` with first indices; when the words leave room in their high bits
+    for the row index, each word is sorted with its index below it instead (one
+    plain sort of distinct integers gives the same order as a stable sort).
+    """
+    p = len(words)
+    index_bits = max(1, (p - 1).bit_length())
+    if not p or int(words.max()).bit_length() + index_bits > 64:
+        keys, first, inverse = np.unique(words, return_index=True, return_inverse=True)
+        return first, inverse.ravel(), keys
+    shift = np.uint64(index_bits)
+    tagged = (words << shift) | np.arange(p, dtype=np.uint64)
+    tagged.sort()
+    sorted_words = tagged >> shift
+    index = (tagged & np.uint64((1 << index_bits) - 1)).astype(np.intp)
+    start = np.ones(p, dtype=bool)
+    np.not_equal(sorted_words[1:], sorted_words[:-1], out=start[1:])
+    inverse = np.empty(p, dtype=np.intp)
+    inverse[index] = np.cumsum(start) - 1
+    return index[start], inverse, sorted_words[start]
+
+
 def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Distinct rows of ``(P, W)`` words: ``first`` index of each, ``inverse`` and a key per distinct row.
 
@@ -69,8 +93,7 @@ def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     and the keys are None.
     """
     if words.shape[1] == 1:
-        keys, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
-        return first, inverse.ravel(), keys
+        return _distinct_words(words[:, 0])
     mix = np.resize(_MIX, words.shape[1])
     hashed = (words * mix).sum(axis=1, dtype=np.uint64)
     hashed ^= hashed >> np.uint64(29)
