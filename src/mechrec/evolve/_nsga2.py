@@ -114,12 +114,14 @@ class ConstraintMemo:
     small N, where there are few distinct genomes). Each batch of newly computed
     genomes is stored as a chunk sorted by key and chunks of similar size are
     merged, so a lookup searches a few sorted arrays and storing copies little; a
-    lookup is exact (the key found is checked against the bits).
+    lookup is exact (a genome of one word is its key; a longer one's key is a hash,
+    and the bits found are checked against it).
     """
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (sorted keys, words, constraints)
+        # (sorted keys, words or None when a genome is one word, its own key; constraints)
+        self.chunks: list[tuple[np.ndarray, np.ndarray | None, np.ndarray]] = []
 
     def __len__(self) -> int:
         return sum(len(keys) for keys, _, _ in self.chunks)
@@ -136,18 +138,20 @@ class ConstraintMemo:
                 break
             pos = np.minimum(np.searchsorted(stored_keys, keys[todo]), len(stored_keys) - 1)
             hit = stored_keys[pos] == keys[todo]
-            hit[hit] = (stored_words[pos[hit]] == words[todo[hit]]).all(axis=1)
+            if stored_words is not None:  # keys are hashes: check the words
+                hit[hit] = (stored_words[pos[hit]] == words[todo[hit]]).all(axis=1)
             values[todo[hit]] = stored_values[pos[hit]]
             todo = todo[~hit]
         if len(todo):
             values[todo] = _constraints(canon[todo, :n], canon[todo, n:], self.problem)
             todo = todo[np.argsort(keys[todo], kind="stable")]
-            self.chunks.append((keys[todo], words[todo], values[todo]))
+            self.chunks.append((keys[todo], None if words.shape[1] == 1 else words[todo], values[todo]))
             # merge equal-sized neighbours (a binary counter): O(log) chunks to search, each entry copied O(log) times
             while len(self.chunks) > 1 and len(self.chunks[-2][0]) <= 2 * len(self.chunks[-1][0]):
                 (k1, w1, v1), (k2, w2, v2) = self.chunks[-2:]
                 order = np.argsort(np.concatenate([k1, k2]), kind="stable")
-                self.chunks[-2:] = [(np.concatenate([k1, k2])[order], np.concatenate([w1, w2])[order],
+                self.chunks[-2:] = [(np.concatenate([k1, k2])[order],
+                                     None if w1 is None else np.concatenate([w1, w2])[order],
                                      np.concatenate([v1, v2])[order])]
         return values
 
@@ -155,7 +159,7 @@ class ConstraintMemo:
         """The distinct canonical genomes stored that satisfy every constraint, ``(K, L)`` bool."""
         if not self.chunks:
             return np.zeros((0, self.problem.length), dtype=bool)
-        words = np.concatenate([w for _, w, _ in self.chunks])
+        words = np.concatenate([k[:, None] if w is None else w for k, w, _ in self.chunks])
         ok = np.concatenate([v for _, _, v in self.chunks]).all(axis=1)
         bits = np.unpackbits(np.ascontiguousarray(words[ok]).view(np.uint8), axis=1)
         return bits[:, : self.problem.length].astype(bool)
