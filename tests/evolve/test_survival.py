@@ -168,3 +168,51 @@ def test_nsga2_equals_the_plain_loop_bit_for_bit(n, seed):
     assert np.array_equal(result.population, pop)
     assert np.array_equal(result.satisfied, sat)
     assert np.array_equal(result.ranks, ranks)
+
+
+def _textbook_crowding(f, ranks):
+    """Deb et al.'s crowding distance front by front, a stable sort per objective, written out plainly."""
+    out = np.zeros(len(f))
+    for r in np.unique(ranks):
+        idx = np.flatnonzero(ranks == r)
+        if len(idx) == 1:
+            out[idx] = np.inf
+            continue
+        for k in range(f.shape[1]):
+            order = idx[np.argsort(f[idx, k], kind="stable")]
+            span = f[order[-1], k] - f[order[0], k]
+            if span > 0:
+                out[order[0]] += np.inf
+                out[order[-1]] += np.inf
+                out[order[1:-1]] += (f[order[2:], k] - f[order[:-2], k]) / span
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_crowding_equals_the_textbook_on_ties_fronts_and_copies(seed):
+    from mechrec.evolve._sorting import crowding_distance, crowding_of_copies
+
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        r, m = int(rng.integers(1, 30)), int(rng.integers(1, 6))
+        f = rng.integers(0, int(rng.integers(1, 5)), size=(r, m)) * 0.37 if rng.random() < 0.7 else rng.random((r, m))
+        row_ranks = rng.integers(0, int(rng.integers(1, 4)), r)
+        rows = rng.permutation(np.r_[np.arange(r), rng.integers(0, r, int(rng.integers(0, 3 * r + 1)))])
+        expected = _textbook_crowding(f[rows], row_ranks[rows])
+        assert np.allclose(crowding_distance(f[rows], row_ranks[rows]), expected)
+        # bit for bit among the engine's own: all points, rows with their codes, copies of rows
+        plain = crowding_distance(f[rows], row_ranks[rows])
+        assert np.array_equal(crowding_distance(f, row_ranks[rows], rows=rows), plain)
+        assert np.array_equal(crowding_of_copies(f, row_ranks, rows), plain)
+
+
+def test_distinct_words_with_and_without_room_for_the_index_match_numpy():
+    from mechrec.evolve._nsga2 import _distinct_words
+
+    rng = np.random.default_rng(2)
+    for high in (2**36, 2**63):  # room in the high bits for the row index, and none
+        base = rng.integers(0, high, 300, dtype=np.uint64)
+        words = base[rng.integers(0, 300, 1000)]
+        first, inverse, keys = _distinct_words(words)
+        k, f, i = np.unique(words, return_index=True, return_inverse=True)
+        assert np.array_equal(keys, k) and np.array_equal(first, f) and np.array_equal(inverse, i.ravel())

@@ -162,6 +162,80 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     return out
 
 
+def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """:func:`crowding_distance` of points that are copies of few distinct rows, ``(P,)`` float.
+
+    Equals ``crowding_distance(f[rows], row_ranks[rows])``, computed on the rows:
+    sorted by (front, objective), the copies of equal values in an objective lie
+    side by side in index order, so within such a run only the first point (the
+    run's lowest index) and the last (its highest) get a distance, from the
+    neighbouring values; the points between get 0.
+
+    Parameters
+    ----------
+    f : (R, M) float ndarray
+        Objectives of the distinct rows.
+    row_ranks : (R,) int ndarray
+        The front of each row.
+    rows : (P,) int ndarray
+        The row of each point; every row has at least one point.
+    """
+    r, m = f.shape
+    p = len(rows)
+    if p == 0:
+        return np.zeros(0)
+    copies = np.bincount(rows, minlength=r)
+    by_row = np.argsort(_small(rows), kind="stable")
+    first = np.cumsum(copies) - copies
+    lowest, highest = by_row[first], by_row[first + copies - 1]  # each row's first and last point
+    codes = value_codes(f)
+    width = int(codes.max()) + 1
+    key = row_ranks * width + codes  # (M, R)
+    order = np.argsort(_small(key), axis=1, kind="stable")
+    objective = np.repeat(np.arange(m), r)
+    row = order.ravel()
+    sorted_key = np.take_along_axis(key, order, axis=1).ravel()
+    # runs of equal (front, value) per objective: the groups
+    start = np.ones(m * r, dtype=bool)
+    np.not_equal(sorted_key[1:], sorted_key[:-1], out=start[1:])
+    start[::r] = True
+    at = np.flatnonzero(start)
+    low = np.minimum.reduceat(lowest[row], at)
+    high = np.maximum.reduceat(highest[row], at)
+    size = np.add.reduceat(copies[row], at)
+    group_row, group_objective = row[at], objective[at]
+    value = f[group_row, group_objective]
+    front = row_ranks[group_row]
+    # fronts of groups (per objective): a front starts where the objective or the front changes
+    g = len(at)
+    begins = np.ones(g, dtype=bool)
+    begins[1:] = (group_objective[1:] != group_objective[:-1]) | (front[1:] != front[:-1])
+    ends = np.ones(g, dtype=bool)
+    ends[:-1] = begins[1:]
+    which = np.cumsum(begins) - 1
+    span = (value[ends] - value[begins])[which]
+    boundary = np.where(span > 0, np.inf, 0.0)
+    previous = np.empty(g)
+    previous[1:] = value[:-1]
+    following = np.empty(g)
+    following[:-1] = value[1:]
+    inner = ~(begins | ends)  # then span > 0: the front has at least three values
+    with np.errstate(invalid="ignore", divide="ignore"):
+        alone = np.where(inner, (following - previous) / span, boundary)
+        at_low = np.where(begins, boundary, (value - previous) / span)
+        at_high = np.where(ends, boundary, (following - value) / span)
+    single = size == 1
+    d = np.zeros((m, p))
+    d[group_objective, high] = np.where(single, alone, at_high)
+    d[group_objective[~single], low[~single]] = at_low[~single]
+    out = d[0].copy()
+    for k in range(1, m):  # summed objective by objective, in order
+        out += d[k]
+    ranks = row_ranks[rows]
+    out[np.bincount(ranks)[ranks] == 1] = np.inf
+    return out
+
+
 def survival_order(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Indices of ``f`` best first (front, then larger crowding), with ranks and crowding."""
     ranks = pareto_ranks(f)
@@ -207,6 +281,9 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
     kept = np.flatnonzero(distinct_ranks <= cut)
     renumber = np.zeros(len(f), dtype=np.intp)
     renumber[kept] = np.arange(len(kept))
-    crowd = crowding_distance(f[kept], ranks[needed], rows=renumber[inverse[needed]])
+    if 2 * len(kept) <= len(needed):  # mostly copies (the later generations)
+        crowd = crowding_of_copies(f[kept], distinct_ranks[kept], renumber[inverse[needed]])
+    else:
+        crowd = crowding_distance(f[kept], ranks[needed], rows=renumber[inverse[needed]])
     order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
