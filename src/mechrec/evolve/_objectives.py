@@ -126,7 +126,8 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     return out
 
 
-def _used_and_unused(mask: np.ndarray, values: np.ndarray, used: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _used_and_unused(mask: np.ndarray, values: np.ndarray,
+                     used: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Means of ``values`` over the set and the unset entries of each row of ``mask``.
 
     ``used`` is the number of set entries of each row, counted here when not given.
