@@ -181,16 +181,13 @@ def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
     rows, cols = edge_pairs(n)
     one = np.int64(1)
     base = owner * n  # clique -> its individual's row of nbr
-    top = cols[edge].astype(np.int64)  # the highest member
-    members = np.stack([base + rows[edge], base + top], axis=1)  # (cliques, size): the members' rows of nbr
-    clique = (one << rows[edge]) | (one << top)
-    common = nbr[members[:, 0]] & nbr[members[:, 1]]
-    found_base, found_mask, found_members = [], [], []
+    low, top = rows[edge], cols[edge].astype(np.int64)  # top: the highest member
+    common = nbr[base + low] & nbr[base + top]
+    alone = common == 0  # edges that are bodies of their own
+    ends = [base[alone] + low[alone], base[alone] + top[alone]]  # their joints' rows of nbr
+    found_base, found_mask = [base[alone]], [(one << low[alone]) | (one << top[alone])]
+    clique = (one << low) | (one << top)
     while True:
-        maximal = common == 0
-        found_base.append(base[maximal])
-        found_mask.append(clique[maximal])
-        found_members.append(members[maximal].ravel())
         grow = common & -(one << (top + 1))  # common neighbours above the highest member
         live = np.flatnonzero(grow)
         if not len(live):
@@ -198,11 +195,17 @@ def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
         parent, top = _bit_positions(grow[live], n)
         parent = live[parent]
         base = base[parent]
-        members = np.concatenate([members[parent], (base + top)[:, None]], axis=1)
         clique = clique[parent] | (one << top)
         common = common[parent] & nbr[base + top]
+        maximal = common == 0
+        found_base.append(base[maximal])
+        found_mask.append(clique[maximal])
+    # the joints of the bodies of three joints or more
+    larger_base = np.concatenate(found_base[1:] or [base[:0]])
+    member, joint = _bit_positions(np.concatenate(found_mask[1:] or [clique[:0]]), n)
+    ends.append(larger_base[member] + joint)
     owner = np.concatenate(found_base) // n
-    counts = np.bincount(np.concatenate(found_members), minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
+    counts = np.bincount(np.concatenate(ends), minlength=p * n).reshape(p, n).astype(np.int64, copy=False)
     return PopulationBodies(owner, np.concatenate(found_mask), np.bincount(owner, minlength=p), counts)
 
 
