@@ -88,8 +88,9 @@ def value_codes(f: np.ndarray) -> np.ndarray:
     u, m = f.shape
     codes = np.zeros((m, u), dtype=np.int64)
     if u > 1:
-        flat = (np.argsort(f.T, axis=1) + u * np.arange(m)[:, None]).ravel()
-        ascending = f.T.ravel()[flat].reshape(m, u)
+        by_objective = np.ascontiguousarray(f.T)
+        flat = (by_objective.argsort(axis=1) + u * np.arange(m)[:, None]).ravel()
+        ascending = by_objective.ravel()[flat].reshape(m, u)
         running = np.zeros((m, u), dtype=np.int64)
         np.cumsum(ascending[:, 1:] != ascending[:, :-1], axis=1, out=running[:, 1:])
         codes.ravel()[flat] = running.ravel()
@@ -194,7 +195,7 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     order = np.argsort(_small(key), axis=1, kind="stable")
     objective = np.repeat(np.arange(m), r)
     row = order.ravel()
-    sorted_key = np.take_along_axis(key, order, axis=1).ravel()
+    sorted_key = key.ravel()[(order + r * np.arange(m)[:, None]).ravel()]
     # runs of equal (front, value) per objective: the groups
     start = np.ones(m * r, dtype=bool)
     np.not_equal(sorted_key[1:], sorted_key[:-1], out=start[1:])
@@ -220,10 +221,10 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     following = np.empty(g)
     following[:-1] = value[1:]
     inner = ~(begins | ends)  # then span > 0: the front has at least three values
-    with np.errstate(invalid="ignore", divide="ignore"):
-        alone = np.where(inner, (following - previous) / span, boundary)
-        at_low = np.where(begins, boundary, (value - previous) / span)
-        at_high = np.where(ends, boundary, (following - value) / span)
+    span[span == 0] = 1.0  # a constant front: only its boundaries, which take boundary below
+    alone = np.where(inner, (following - previous) / span, boundary)
+    at_low = np.where(begins, boundary, (value - previous) / span)
+    at_high = np.where(ends, boundary, (following - value) / span)
     single = size == 1
     d = np.zeros((m, p))
     d[group_objective, high] = np.where(single, alone, at_high)
