@@ -193,8 +193,9 @@ def _minimised(canon, words, n, satisfied, sj, sc) -> np.ndarray:
     """The minimised objectives ``(U, 5)`` of canonical genomes with their words and constraints ``(U, 4)``."""
     f = np.empty((len(canon), 5))
     f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc, _bit_counts(words, n, canon.shape[1]))
-    f[:, 4] = np.bitwise_count(satisfied.view(np.uint32)[:, 0]) / 4  # the fraction that hold (bools are 0/1 bytes)
-    return f * SIGNS
+    f[:, 4] = np.bitwise_count(np.ascontiguousarray(satisfied).view(np.uint32)[:, 0]) / 4  # the fraction that hold (bools are 0/1 bytes)
+    f *= SIGNS
+    return f
 
 
 class _Evaluated:

@@ -139,9 +139,9 @@ def _used_and_unused(mask: np.ndarray, values: np.ndarray,
         used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used
     unused_sum = values.sum() - used_sum
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return (np.where(used > 0, used_sum / used, least),
-                np.where(unused > 0, unused_sum / unused, least))
+    # an empty mean takes ``least``; its row divides by 1 instead of 0
+    return (np.where(used > 0, used_sum / np.maximum(used, 1), least),
+            np.where(unused > 0, unused_sum / np.maximum(unused, 1), least))
 
 
 def strength_objectives(pop: np.ndarray, joint_strength: np.ndarray, connection_strength: np.ndarray) -> np.ndarray:
