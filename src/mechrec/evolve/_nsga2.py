@@ -193,7 +193,8 @@ def _minimised(canon, words, n, satisfied, sj, sc) -> np.ndarray:
     """The minimised objectives ``(U, 5)`` of canonical genomes with their words and constraints ``(U, 4)``."""
     f = np.empty((len(canon), 5))
     f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc, _bit_counts(words, n, canon.shape[1]))
-    f[:, 4] = np.bitwise_count(np.ascontiguousarray(satisfied).view(np.uint32)[:, 0]) / 4  # the fraction that hold (bools are 0/1 bytes)
+    # the fraction of the four that hold: bools are 0/1 bytes, so a row's four are one 32-bit word
+    f[:, 4] = np.bitwise_count(np.ascontiguousarray(satisfied).view(np.uint32)[:, 0]) / 4
     f *= SIGNS
     return f
 

@@ -1,9 +1,12 @@
 """Fast non-dominated sorting and crowding distance (Deb et al. 2002), vectorised.
 
 Ranks come from :mod:`moocore` (:func:`moocore.pareto_rank`, or front by front with
-:func:`moocore.is_nondominated` when only the first few fronts are needed); the
-crowding distance is computed for all fronts at once with one lexicographic sort
-per objective.
+:func:`moocore.is_nondominated` when only the first few fronts are needed). The
+crowding distance is computed for all fronts and objectives at once: each
+objective's values are replaced by integer codes that sort alike
+(:func:`value_codes`), so (front, value) is one small integer and one radix sort
+orders every objective. When the points are mostly copies of a few distinct rows
+(a converged population), :func:`crowding_of_copies` works on the rows instead.
 """
 
 from __future__ import annotations
