@@ -20,7 +20,7 @@ FIRST_FRONT_SHARE = 1 / 3.5
 """:func:`truncated_ranks` ranks the rest at once when the first front fills less than this share of the points needed.
 
 The later fronts are lighter than the first, so the points needed then take
-about eight fronts or more, which one call ranks faster than peeling them.
+about eight fronts or more: they are ranked in one call rather than peeled.
 """
 
 
@@ -153,8 +153,8 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     d = np.empty((m, p))
     # interior points: (next - previous) / span; the first and last are boundaries anyway
     np.divide(fk[:, 2:] - fk[:, :-2], span if span.shape[1] == 1 else span[:, front[1:-1]], out=d[:, 1:-1])
-    edges = np.flatnonzero(start | end)
-    d[:, edges] = boundary[:, front[edges]]
+    bounds = np.flatnonzero(start | end)
+    d[:, bounds] = boundary[:, front[bounds]]
     by_point = np.empty((m, p))
     by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
     out = by_point[0].copy()

@@ -167,7 +167,7 @@ def _bit_positions(mask: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _grown_bodies(edges: np.ndarray, n: int) -> PopulationBodies:
-    """:func:`edge_bodies` by growing every clique from its edges (the faster search on few joints).
+    """:func:`edge_bodies` by growing every clique from its edges (used on at most :data:`GROWN_MAX` joints).
 
     A clique grows by one joint at a time, a joint above its highest that is
     adjacent to all its members, so each clique is reached once; it is maximal when
