@@ -60,6 +60,30 @@ def packed_genomes(canon: np.ndarray) -> np.ndarray:
     return words.view(np.uint64)
 
 
+def _distinct_words(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`distinct_rows` of one word per row ``(P,)``, the words being the keys.
+
+    ``np.unique`` with first indices; when the words leave room in their high bits
+    for the row index, each word is sorted with its index below it instead (one
+    plain sort of distinct integers gives the same order as a stable sort).
+    """
+    p = len(words)
+    index_bits = max(1, (p - 1).bit_length())
+    if not p or int(words.max()).bit_length() + index_bits > 64:
+        keys, first, inverse = np.unique(words, return_index=True, return_inverse=True)
+        return first, inverse.ravel(), keys
+    shift = np.uint64(index_bits)
+    tagged = (words << shift) | np.arange(p, dtype=np.uint64)
+    tagged.sort()
+    sorted_words = tagged >> shift
+    index = (tagged & np.uint64((1 << index_bits) - 1)).astype(np.intp)
+    start = np.ones(p, dtype=bool)
+    np.not_equal(sorted_words[1:], sorted_words[:-1], out=start[1:])
+    inverse = np.empty(p, dtype=np.intp)
+    inverse[index] = np.cumsum(start) - 1
+    return index[start], inverse, sorted_words[start]
+
+
 def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Distinct rows of ``(P, W)`` words: ``first`` index of each, ``inverse`` and a key per distinct row.
 
@@ -69,8 +93,7 @@ def distinct_rows(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     and the keys are None.
     """
     if words.shape[1] == 1:
-        keys, first, inverse = np.unique(words[:, 0], return_index=True, return_inverse=True)
-        return first, inverse.ravel(), keys
+        return _distinct_words(words[:, 0])
     mix = np.resize(_MIX, words.shape[1])
     hashed = (words * mix).sum(axis=1, dtype=np.uint64)
     hashed ^= hashed >> np.uint64(29)
@@ -91,12 +114,14 @@ class ConstraintMemo:
     small N, where there are few distinct genomes). Each batch of newly computed
     genomes is stored as a chunk sorted by key and chunks of similar size are
     merged, so a lookup searches a few sorted arrays and storing copies little; a
-    lookup is exact (the key found is checked against the bits).
+    lookup is exact (a genome of one word is its key; a longer one's key is a hash,
+    and the bits found are checked against it).
     """
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (sorted keys, words, constraints)
+        # (sorted keys, words or None when a genome is one word, its own key; constraints)
+        self.chunks: list[tuple[np.ndarray, np.ndarray | None, np.ndarray]] = []
 
     def __len__(self) -> int:
         return sum(len(keys) for keys, _, _ in self.chunks)
@@ -113,18 +138,20 @@ class ConstraintMemo:
                 break
             pos = np.minimum(np.searchsorted(stored_keys, keys[todo]), len(stored_keys) - 1)
             hit = stored_keys[pos] == keys[todo]
-            hit[hit] = (stored_words[pos[hit]] == words[todo[hit]]).all(axis=1)
+            if stored_words is not None:  # keys are hashes: check the words
+                hit[hit] = (stored_words[pos[hit]] == words[todo[hit]]).all(axis=1)
             values[todo[hit]] = stored_values[pos[hit]]
             todo = todo[~hit]
         if len(todo):
             values[todo] = _constraints(canon[todo, :n], canon[todo, n:], self.problem)
             todo = todo[np.argsort(keys[todo], kind="stable")]
-            self.chunks.append((keys[todo], words[todo], values[todo]))
+            self.chunks.append((keys[todo], None if words.shape[1] == 1 else words[todo], values[todo]))
             # merge equal-sized neighbours (a binary counter): O(log) chunks to search, each entry copied O(log) times
             while len(self.chunks) > 1 and len(self.chunks[-2][0]) <= 2 * len(self.chunks[-1][0]):
                 (k1, w1, v1), (k2, w2, v2) = self.chunks[-2:]
                 order = np.argsort(np.concatenate([k1, k2]), kind="stable")
-                self.chunks[-2:] = [(np.concatenate([k1, k2])[order], np.concatenate([w1, w2])[order],
+                self.chunks[-2:] = [(np.concatenate([k1, k2])[order],
+                                     None if w1 is None else np.concatenate([w1, w2])[order],
                                      np.concatenate([v1, v2])[order])]
         return values
 
@@ -132,7 +159,7 @@ class ConstraintMemo:
         """The distinct canonical genomes stored that satisfy every constraint, ``(K, L)`` bool."""
         if not self.chunks:
             return np.zeros((0, self.problem.length), dtype=bool)
-        words = np.concatenate([w for _, w, _ in self.chunks])
+        words = np.concatenate([k[:, None] if w is None else w for k, w, _ in self.chunks])
         ok = np.concatenate([v for _, _, v in self.chunks]).all(axis=1)
         bits = np.unpackbits(np.ascontiguousarray(words[ok]).view(np.uint8), axis=1)
         return bits[:, : self.problem.length].astype(bool)
@@ -152,11 +179,24 @@ def _noisy(problem: Problem, sigma: float, rng: np.random.Generator):
     return sj + rng.normal(0.0, sigma, sj.shape), sc + rng.normal(0.0, sigma, sc.shape)
 
 
-def _minimised(canon, n, satisfied, sj, sc) -> np.ndarray:
+def _bit_counts(words: np.ndarray, n: int, length: int) -> tuple[np.ndarray, np.ndarray]:
+    """Numbers of joint bits and of edge bits set in each row of packed genomes ``(P, W)`` (:func:`packed_genomes`)."""
+    joints = np.zeros((1, length), dtype=bool)
+    joints[0, :n] = True
+    joint_words = packed_genomes(joints)
+    edge_words = packed_genomes(~joints)
+    used = np.bitwise_count(words & joint_words), np.bitwise_count(words & edge_words)
+    return tuple(u.sum(axis=1, dtype=np.int64) if u.shape[1] > 1 else u[:, 0].astype(np.int64) for u in used)
+
+
+def _minimised(canon, words, n, satisfied, sj, sc) -> np.ndarray:
+    """The minimised objectives ``(U, 5)`` of canonical genomes with their words and constraints ``(U, 4)``."""
     f = np.empty((len(canon), 5))
-    f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc)
-    f[:, 4] = satisfied.mean(axis=1)
-    return f * SIGNS
+    f[:, :4] = _strengths(canon[:, :n], canon[:, n:], sj, sc, _bit_counts(words, n, canon.shape[1]))
+    # the fraction of the four that hold: bools are 0/1 bytes, so a row's four are one 32-bit word
+    f[:, 4] = np.bitwise_count(np.ascontiguousarray(satisfied).view(np.uint32)[:, 0]) / 4
+    f *= SIGNS
+    return f
 
 
 class _Evaluated:
@@ -193,7 +233,7 @@ def _survivors(group: _Evaluated, mu: int, memo: ConstraintMemo, problem: Proble
     sat[carried] = group.sat[first[carried]]
     new = ~carried
     sat[new] = memo.lookup(canon[new], group.words[first[new]], None if keys is None else keys[new])
-    f = _minimised(canon, problem.n, sat, *_noisy(problem, sigma, rng))
+    f = _minimised(canon, group.words[first], problem.n, sat, *_noisy(problem, sigma, rng))
     keep, ranks = select_best(f, mu, inverse=inverse)
     return group.take(keep, sat[inverse[keep]]), ranks
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.model import edge_pairs, population_kutzbach
+from mechrec.model import edge_pairs
 from mechrec.model._genome import edge_bodies
 
 OBJECTIVES = ("f1", "f2", "f3", "f4", "f5")
@@ -100,34 +100,48 @@ def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
 
 
 def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.ndarray:
-    """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
+    """:func:`constraints` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``.
+
+    Mobility is :func:`mechrec.model.population_kutzbach` written out on the
+    bodies' counts: a joint on k bodies (one more if grounded) contributes k - 1
+    joint connections, and a grounded joint adds the frame as a body.
+    """
     n = problem.n
     rows, cols = edge_pairs(n)
     bodies = edge_bodies(edges, n)
-    mobility = population_kutzbach(active, bodies, problem.ground)
     counts = bodies.counts
-    flagged = False if problem.ground is None else problem.ground[None, :]
-    grounded = active & (counts > 0) & ((counts == 1) | flagged)
+    on_body = counts > 0  # an edge's joints are active (edges are masked)
+    grounded = counts == 1
+    if problem.ground is not None:
+        grounded |= on_body & problem.ground[None, :]
+    frame = grounded.any(axis=1)
+    n_bodies = bodies.n_bodies + frame
+    connections = (counts + grounded).sum(axis=1) - on_body.sum(axis=1)
     out = np.empty((len(active), 4), dtype=bool)
-    out[:, 0] = mobility == 1
-    out[:, 1] = ~(active & (counts == 0)).any(axis=1)
-    out[:, 2] = bodies.n_bodies + grounded.any(axis=1) >= 4
+    out[:, 0] = 3 * (n_bodies - 1) - 2 * connections == 1
+    out[:, 1] = ~(active & ~on_body).any(axis=1)
+    out[:, 2] = n_bodies >= 4
     close = np.flatnonzero(problem.close)  # only the close pairs can break (iv)
     out[:, 3] = ~(active[:, rows[close]] & active[:, cols[close]]).any(axis=1)
     return out
 
 
-def _used_and_unused(mask: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Means of ``values`` over the set and the unset entries of each row of ``mask``."""
+def _used_and_unused(mask: np.ndarray, values: np.ndarray,
+                     used: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Means of ``values`` over the set and the unset entries of each row of ``mask``.
+
+    ``used`` is the number of set entries of each row, counted here when not given.
+    """
     least = values.min() if values.size else 0.0
     # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others.
     used_sum = np.einsum("ij,j->i", mask, values) if mask.shape[1] else np.zeros(len(mask))
-    used = np.count_nonzero(mask, axis=1)
+    if used is None:
+        used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used
     unused_sum = values.sum() - used_sum
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return (np.where(used > 0, used_sum / used, least),
-                np.where(unused > 0, unused_sum / unused, least))
+    # an empty mean takes ``least``; its row divides by 1 instead of 0
+    return (np.where(used > 0, used_sum / np.maximum(used, 1), least),
+            np.where(unused > 0, unused_sum / np.maximum(unused, 1), least))
 
 
 def strength_objectives(pop: np.ndarray, joint_strength: np.ndarray, connection_strength: np.ndarray) -> np.ndarray:
@@ -135,11 +149,14 @@ def strength_objectives(pop: np.ndarray, joint_strength: np.ndarray, connection_
     return _strengths(*masked_edges(pop, len(joint_strength)), joint_strength, connection_strength)
 
 
-def _strengths(active, edges, joint_strength, connection_strength) -> np.ndarray:
-    """:func:`strength_objectives` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``."""
+def _strengths(active, edges, joint_strength, connection_strength, counts=(None, None)) -> np.ndarray:
+    """:func:`strength_objectives` of joint bits ``(P, N)`` and masked edge bits ``(P, E)``.
+
+    ``counts`` are the numbers of active joints and of edges of each individual when known.
+    """
     out = np.empty((len(active), 4))
-    out[:, 0], out[:, 2] = _used_and_unused(active, joint_strength)
-    out[:, 1], out[:, 3] = _used_and_unused(edges, connection_strength)
+    out[:, 0], out[:, 2] = _used_and_unused(active, joint_strength, counts[0])
+    out[:, 1], out[:, 3] = _used_and_unused(edges, connection_strength, counts[1])
     return out
 
 

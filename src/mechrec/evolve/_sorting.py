@@ -1,9 +1,12 @@
 """Fast non-dominated sorting and crowding distance (Deb et al. 2002), vectorised.
 
 Ranks come from :mod:`moocore` (:func:`moocore.pareto_rank`, or front by front with
-:func:`moocore.is_nondominated` when only the first few fronts are needed); the
-crowding distance is computed for all fronts at once with one lexicographic sort
-per objective.
+:func:`moocore.is_nondominated` when only the first few fronts are needed). The
+crowding distance is computed for all fronts and objectives at once: each
+objective's values are replaced by integer codes that sort alike
+(:func:`value_codes`), so (front, value) is one small integer and one radix sort
+orders every objective. When the points are mostly copies of a few distinct rows
+(a converged population), :func:`crowding_of_copies` works on the rows instead.
 """
 
 from __future__ import annotations
@@ -12,6 +15,13 @@ import numpy as np
 
 PEEL_FRONTS = 8
 """:func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
+
+FIRST_FRONT_SHARE = 1 / 3.5
+""":func:`truncated_ranks` ranks the rest at once when the first front fills less than this share of the points needed.
+
+The later fronts are lighter than the first, so the points needed then take
+about eight fronts or more: they are ranked in one call rather than peeled.
+"""
 
 
 def pareto_ranks(f: np.ndarray) -> np.ndarray:
@@ -31,9 +41,11 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     point beyond it gets that front + 1 (a lower bound of its true front).
     Cheaper than :func:`pareto_ranks` when few fronts fill ``n_best``: each front is
     peeled off with :func:`moocore.is_nondominated` (keeping duplicates), at most
-    :data:`PEEL_FRONTS` times, and the rest is ranked in one call. The points are
-    handed to moocore sorted by the first objective, which makes its scan about
-    twice as fast (a front does not depend on the order of the points).
+    :data:`PEEL_FRONTS` times, and the rest is ranked in one call; the rest is ranked
+    at once after the first front when it fills less than :data:`FIRST_FRONT_SHARE`
+    of ``n_best`` (and from the start when every point is needed). The
+    points are handed to moocore sorted by the first objective, which makes its scan
+    about twice as fast (a front does not depend on the order of the points).
     """
     import moocore
 
@@ -42,53 +54,189 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
     rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
     filled = 0
-    for front in range(PEEL_FRONTS):
-        if filled >= n_best or not len(rest):
-            ranks[rest] = front
-            return ranks
-        nd = moocore.is_nondominated(f[rest], keep_weakly=True)
-        ranks[rest[nd]] = front
-        filled += int(weight[rest[nd]].sum())
-        rest = rest[~nd]
+    front = 0
+    if n_best < weight.sum():
+        while front < PEEL_FRONTS and filled < n_best and len(rest):
+            if front == 1 and filled < FIRST_FRONT_SHARE * n_best:
+                break
+            nd = moocore.is_nondominated(f[rest], keep_weakly=True)
+            ranks[rest[nd]] = front
+            filled += int(weight[rest[nd]].sum())
+            rest = rest[~nd]
+            front += 1
     if len(rest):
-        ranks[rest] = PEEL_FRONTS + pareto_ranks(f[rest]) if filled < n_best else PEEL_FRONTS
+        ranks[rest] = front + pareto_ranks(f[rest]) if filled < n_best else front
     return ranks
 
 
 def _front_order(key: np.ndarray, ranks: np.ndarray) -> np.ndarray:
     """``np.lexsort((key, ranks))``: stable by ``key``, then stable by front (a radix sort of small ints)."""
     by_key = np.argsort(key, kind="stable")
-    small = ranks.astype(np.int16) if len(ranks) and ranks.max() < 2**15 else ranks
-    return by_key[np.argsort(small[by_key], kind="stable")]
+    if not len(ranks) or ranks.min() == ranks.max():
+        return by_key
+    return by_key[np.argsort(_small(ranks)[by_key], kind="stable")]
 
 
-def crowding_distance(f: np.ndarray, ranks: np.ndarray) -> np.ndarray:
+def _small(a: np.ndarray) -> np.ndarray:
+    """Non-negative ints as int16 when they fit (NumPy's stable sort of them is then a radix sort)."""
+    return a.astype(np.int16) if a.size and a.max() < 2**15 else a
+
+
+def value_codes(f: np.ndarray) -> np.ndarray:
+    """Each column of ``f`` ``(U, M)`` replaced by the rank of its value among the column's distinct values.
+
+    ``(M, U)`` int64 (one row per objective), 0 for a column's least value: codes
+    compare and tie as the values do, so sorting by them sorts by the values.
+    """
+    u, m = f.shape
+    codes = np.zeros((m, u), dtype=np.int64)
+    if u > 1:
+        by_objective = np.ascontiguousarray(f.T)
+        flat = (by_objective.argsort(axis=1) + u * np.arange(m)[:, None]).ravel()
+        ascending = by_objective.ravel()[flat].reshape(m, u)
+        running = np.zeros((m, u), dtype=np.int64)
+        np.cumsum(ascending[:, 1:] != ascending[:, :-1], axis=1, out=running[:, 1:])
+        codes.ravel()[flat] = running.ravel()
+    return codes
+
+
+def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | None = None,
+                      rows: np.ndarray | None = None) -> np.ndarray:
     """Crowding distance of every point within its front, ``(P,)`` float.
 
     Boundary points of each front (per objective) get ``inf``; an objective that is
-    constant over a front adds nothing to that front's distances.
+    constant over a front adds nothing to that front's distances. Within a front,
+    points of equal value in an objective are taken in index order (a stable sort).
+
+    Parameters
+    ----------
+    f : (U, M) float ndarray
+        Objectives: of the points, or of the distinct points when ``rows`` is given.
+    ranks : (P,) int ndarray
+        The front of each point.
+    codes : (M, U) int ndarray, optional
+        :func:`value_codes` of ``f``, computed here when not given. Every objective is
+        sorted by (front, code) with radix sorts of small integers.
+    rows : (P,) int ndarray, optional
+        The row of ``f`` of each point (points of equal objectives share one); default
+        ``f`` has a row per point.
     """
-    p, m = f.shape
-    out = np.zeros(p)
+    u, m = f.shape
+    p = len(ranks)
     if p == 0:
-        return out
+        return np.zeros(0)
+    if codes is None:
+        codes = value_codes(f)
+    if rows is None:
+        rows = np.arange(p)
     # Sorted by (front, objective), the fronts occupy the same positions for every objective.
     sorted_ranks = np.sort(ranks)
-    start = np.r_[True, sorted_ranks[1:] != sorted_ranks[:-1]]
-    end = np.r_[start[1:], True]
+    start = np.ones(p, dtype=bool)
+    np.not_equal(sorted_ranks[1:], sorted_ranks[:-1], out=start[1:])
+    end = np.ones(p, dtype=bool)
+    end[:-1] = start[1:]
     front = np.cumsum(start) - 1
-    for k in range(m):
-        order = _front_order(f[:, k], ranks)
-        fk = f[order, k]
-        span = (fk[end] - fk[start])[front]
-        d = np.zeros(p)
-        # interior points: (next - previous) / span; the first and last are boundaries anyway
-        np.divide(fk[2:] - fk[:-2], span[1:-1], out=d[1:-1], where=span[1:-1] > 0)
-        d[(start | end) & (span > 0)] = np.inf
-        out[order] += d
+    point_codes = codes[:, rows]
+    width = int(point_codes.max()) + 1
+    if width * (int(sorted_ranks[-1]) + 1) < 2**15:
+        order = np.argsort((ranks * width + point_codes).astype(np.int16), axis=1, kind="stable")
+    else:
+        by_code = np.argsort(_small(point_codes), axis=1, kind="stable")
+        by_front = np.argsort(_small(ranks)[by_code], axis=1, kind="stable")
+        order = np.take_along_axis(by_code, by_front, axis=1)
+    # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
+    objective = np.arange(m)[:, None]
+    fk = f.T.ravel()[(rows[order] + u * objective).ravel()].reshape(m, p)
+    span = fk[:, end] - fk[:, start]  # (M, fronts)
+    boundary = np.where(span > 0, np.inf, 0.0)
+    span[span == 0] = np.inf  # an objective constant over a front: its interior points get 0
+    d = np.empty((m, p))
+    # interior points: (next - previous) / span; the first and last are boundaries anyway
+    np.divide(fk[:, 2:] - fk[:, :-2], span if span.shape[1] == 1 else span[:, front[1:-1]], out=d[:, 1:-1])
+    bounds = np.flatnonzero(start | end)
+    d[:, bounds] = boundary[:, front[bounds]]
+    by_point = np.empty((m, p))
+    by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
+    out = by_point[0].copy()
+    for k in range(1, m):  # summed objective by objective, in order
+        out += by_point[k]
     # Fronts of one point, or constant in every objective: treat as boundary.
     single = np.bincount(ranks)[ranks] == 1
     out[single] = np.inf
+    return out
+
+
+def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """:func:`crowding_distance` of points that are copies of few distinct rows, ``(P,)`` float.
+
+    Equals ``crowding_distance(f[rows], row_ranks[rows])``, computed on the rows:
+    sorted by (front, objective), the copies of equal values in an objective lie
+    side by side in index order, so within such a run only the first point (the
+    run's lowest index) and the last (its highest) get a distance, from the
+    neighbouring values; the points between get 0.
+
+    Parameters
+    ----------
+    f : (R, M) float ndarray
+        Objectives of the distinct rows.
+    row_ranks : (R,) int ndarray
+        The front of each row.
+    rows : (P,) int ndarray
+        The row of each point; every row has at least one point.
+    """
+    r, m = f.shape
+    p = len(rows)
+    if p == 0:
+        return np.zeros(0)
+    copies = np.bincount(rows, minlength=r)
+    by_row = np.argsort(_small(rows), kind="stable")
+    first = np.cumsum(copies) - copies
+    lowest, highest = by_row[first], by_row[first + copies - 1]  # each row's first and last point
+    codes = value_codes(f)
+    width = int(codes.max()) + 1
+    key = row_ranks * width + codes  # (M, R)
+    order = np.argsort(_small(key), axis=1, kind="stable")
+    objective = np.repeat(np.arange(m), r)
+    row = order.ravel()
+    sorted_key = key.ravel()[(order + r * np.arange(m)[:, None]).ravel()]
+    # runs of equal (front, value) per objective: the groups
+    start = np.ones(m * r, dtype=bool)
+    np.not_equal(sorted_key[1:], sorted_key[:-1], out=start[1:])
+    start[::r] = True
+    at = np.flatnonzero(start)
+    low = np.minimum.reduceat(lowest[row], at)
+    high = np.maximum.reduceat(highest[row], at)
+    size = np.add.reduceat(copies[row], at)
+    group_row, group_objective = row[at], objective[at]
+    value = f[group_row, group_objective]
+    front = row_ranks[group_row]
+    # fronts of groups (per objective): a front starts where the objective or the front changes
+    g = len(at)
+    begins = np.ones(g, dtype=bool)
+    begins[1:] = (group_objective[1:] != group_objective[:-1]) | (front[1:] != front[:-1])
+    ends = np.ones(g, dtype=bool)
+    ends[:-1] = begins[1:]
+    which = np.cumsum(begins) - 1
+    span = (value[ends] - value[begins])[which]
+    boundary = np.where(span > 0, np.inf, 0.0)
+    previous = np.empty(g)
+    previous[1:] = value[:-1]
+    following = np.empty(g)
+    following[:-1] = value[1:]
+    inner = ~(begins | ends)  # then span > 0: the front has at least three values
+    span[span == 0] = 1.0  # a constant front: only its boundaries, which take boundary below
+    alone = np.where(inner, (following - previous) / span, boundary)
+    at_low = np.where(begins, boundary, (value - previous) / span)
+    at_high = np.where(ends, boundary, (following - value) / span)
+    single = size == 1
+    d = np.zeros((m, p))
+    d[group_objective, high] = np.where(single, alone, at_high)
+    d[group_objective[~single], low[~single]] = at_low[~single]
+    out = d[0].copy()
+    for k in range(1, m):  # summed objective by objective, in order
+        out += d[k]
+    ranks = row_ranks[rows]
+    out[np.bincount(ranks)[ranks] == 1] = np.inf
     return out
 
 
@@ -124,14 +272,22 @@ def select_best(f: np.ndarray, n_best: int, *, inverse: np.ndarray | None = None
     ranks : (n_best,) int ndarray
     """
     if inverse is None:
-        ranks = truncated_ranks(f, n_best)
+        inverse = np.arange(len(f))
+        distinct_ranks = truncated_ranks(f, n_best)
     else:
-        ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))[inverse]
-        f = f[inverse]
+        distinct_ranks = truncated_ranks(f, n_best, multiplicity=np.bincount(inverse, minlength=len(f)))
+    ranks = distinct_ranks[inverse]
     if not len(ranks):
         return np.zeros(0, dtype=np.int64), ranks
     cut = np.partition(ranks, min(n_best, len(ranks)) - 1)[min(n_best, len(ranks)) - 1]
     needed = np.flatnonzero(ranks <= cut)
-    crowd = crowding_distance(f[needed], ranks[needed])
+    # crowding needs the distinct points of those fronts only, renumbered
+    kept = np.flatnonzero(distinct_ranks <= cut)
+    renumber = np.zeros(len(f), dtype=np.intp)
+    renumber[kept] = np.arange(len(kept))
+    if 2 * len(kept) <= len(needed):  # mostly copies (the later generations)
+        crowd = crowding_of_copies(f[kept], distinct_ranks[kept], renumber[inverse[needed]])
+    else:
+        crowd = crowding_distance(f[kept], ranks[needed], rows=renumber[inverse[needed]])
     order = needed[_front_order(-crowd, ranks[needed])][:n_best]
     return order, ranks[order]
