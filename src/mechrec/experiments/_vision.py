@@ -518,7 +518,7 @@ def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall
     stems = list(model_of)
     diagnosis = {s: diagnose(Path(data_dir) / f"{s}.json", model_of[s])
                  for s in tqdm(stems, desc="diagnosis", disable=not progress, unit="img")}
-    (out / "diagnosis.json").write_text(json.dumps(diagnosis, indent=1, default=_json_default), encoding="utf-8")
+    (out / "diagnosis.json").write_text(json.dumps(_plain(diagnosis), indent=1, allow_nan=False), encoding="utf-8")
     md = report_markdown(frame, diagnosis, title=title, trained=trained)
     if baseline is not None:
         base_frame, base_diagnosis = read_study(baseline)
@@ -549,76 +549,61 @@ def _report(out, store, specs, data_dir, model_of: dict, *, title, trained, wall
             **({"comparison": out / "comparison.md"} if baseline is not None else {})}
 
 
-def _json_default(x):
-    """numpy scalars and arrays in a diagnosis as JSON numbers and lists."""
-    return x.tolist() if hasattr(x, "tolist") else str(x)
+def _plain(x):
+    """A diagnosis as strict JSON values: numpy scalars and arrays as numbers and lists, NaN as null."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    if hasattr(x, "tolist"):
+        return _plain(x.tolist())
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
 
 
 def read_study(folder) -> tuple:
     """An earlier vision study's runs (its ``results/`` store) and ``diagnosis.json``."""
     from mechrec.errors import InputError
     from mechrec.experiments._runner import ResultStore
+    from mechrec.model import read_json
 
     folder = Path(folder)
-    diag = folder / "diagnosis.json"
     if not (folder / "results").is_dir():
         raise InputError("not a vision study folder (no results/)", path=folder)
-    if not diag.is_file():
+    if not (folder / "diagnosis.json").is_file():
         raise InputError("the study has no diagnosis.json (re-run it to write one)", path=folder)
-    try:
-        diagnosis = json.loads(diag.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"unreadable diagnosis ({exc})", path=diag) from None
-    return ResultStore(folder / "results").read(), diagnosis
-
-
-def _measures(frame, diagnosis, stems) -> dict:
-    """Success, top-1 and top-5 over the runs of ``stems``, and the detector's recall and precision."""
-    g = frame[frame["image"].isin(stems)]
-    r = g["rank"].to_numpy()
-    recall, precision = detector_scores(diagnosis, list(stems))
-    return {"images": int(g["image"].nunique()), "success": float(np.mean(r > 0)) if len(r) else float("nan"),
-            "top1": float(np.mean(r == 1)) if len(r) else float("nan"),
-            "top5": float(np.mean((r >= 1) & (r <= 5))) if len(r) else float("nan"),
-            "recall": recall, "precision": precision}
+    return ResultStore(folder / "results").read(), read_json(folder / "diagnosis.json")
 
 
 def comparison_markdown(frame, diagnosis, base_frame, base_diagnosis, *, baseline) -> str:
     """This study beside an earlier one on the images both scored: overall, per fold,
-    style and drawing convention, each measure as *before → after*."""
+    style and drawing convention (:func:`~mechrec.experiments._real.group_measures`),
+    each measure as *before → after*."""
+    from mechrec.experiments._real import group_measures
+
     common = sorted(set(frame["image"]) & set(base_frame["image"]))
-    frame, base_frame = frame[frame["image"].isin(common)], base_frame[base_frame["image"].isin(common)]
-
-    def cell(a, b, key):
-        if a[key] is None or b[key] is None:
-            return "—"
-        if key == "precision":
-            return f"{a[key]:.2f} → {b[key]:.2f}"
-        return f"{100 * a[key]:.1f} → {100 * b[key]:.1f}"
-
-    head = "| {} | images | success % | top-1 % | top-5 % | detector recall % | precision |"
-    rule = "|---|---:|---:|---:|---:|---:|---:|"
+    frame = frame[frame["image"].isin(common)].assign(part="all")
+    base_frame = base_frame[base_frame["image"].isin(common)].assign(part="all")
     keys = ("success", "top1", "top5", "recall", "precision")
 
-    def row(name, stems):
-        a, b = _measures(base_frame, base_diagnosis, stems), _measures(frame, diagnosis, stems)
-        return f"| {name} | {b['images']} | " + " | ".join(cell(a, b, k) for k in keys) + " |"
+    def cell(before, after, key):
+        a, b = (before or {}).get(key), after.get(key)
+        if a is None or b is None:
+            return "—"
+        return f"{a:.2f} → {b:.2f}" if key == "precision" else f"{100 * a:.1f} → {100 * b:.1f}"
 
     lines = ["## Beside the baseline", "", f"Baseline: the study in `{baseline}`, on the {len(common)} images "
-             "both scored; each cell is *baseline → this study*.", "", head.format("part"), rule,
-             row("all", common)]
-    for column, name, multi in (("fold", "fold", False), ("style", "style", False),
+             "both scored; each cell is *baseline → this study*."]
+    for column, name, multi in (("part", "part", False), ("fold", "fold", False), ("style", "style", False),
                                 ("conventions", "drawing convention", True)):
         if column not in frame:
             continue
-        keys_of = frame.drop_duplicates("image").set_index("image")[column].fillna("").astype(str)
-        groups: dict[str, list[str]] = {}
-        for stem, value in keys_of.items():
-            for tag in (value.split(";") if multi else [value]):
-                if tag.strip():
-                    groups.setdefault(tag.strip(), []).append(stem)
-        lines += ["", head.format(name), rule]
-        lines += [row(tag, stems) for tag, stems in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0]))]
+        before = {r["group"]: r for r in group_measures(base_frame, column, multi=multi, diagnosis=base_diagnosis)}
+        lines += ["", f"| {name} | images | success % | top-1 % | top-5 % | detector recall % | precision |",
+                  "|---|---:|---:|---:|---:|---:|---:|"]
+        lines += [f"| {r['group']} | {r['images']} | " + " | ".join(cell(before.get(r["group"]), r, k) for k in keys)
+                  + " |" for r in group_measures(frame, column, multi=multi, diagnosis=diagnosis)]
     return "\n".join(lines) + "\n"
 
 
