@@ -965,6 +965,13 @@ def _sketch_paper(pg: _Page):
                     width=max(1, c.s))
 
 
+
+def _draw_tagged(pg, tags, steps) -> None:
+    """Draw, in order, each ``(tag, draw)`` of ``steps`` whose tag the figure uses."""
+    for tag, draw in steps:
+        if tag in tags:
+            draw(pg)
+
 def render_modern(mechanism: Mechanism, style: ModernStyle, *, rng, width: int, height: int,
                   topology: str | None = None, effects: bool = True, clutter: bool = True):
     """Draw ``mechanism`` as a ``modern`` figure: (image (H, W, 3) uint8, Annotation).
@@ -998,27 +1005,12 @@ def render_modern(mechanism: Mechanism, style: ModernStyle, *, rng, width: int, 
         tags -= set(MARKS)
     if style.pin == "hand-sketch":
         _sketch_paper(pg)
-    if "axes-grid" in tags:
-        _axes(pg)
-    if "gui" in tags:
-        _gui(pg)
-    if "frame-bar" in tags:
-        _frame_bar(pg)
+    _draw_tagged(pg, tags, (("axes-grid", _axes), ("gui", _gui), ("frame-bar", _frame_bar)))
     ground_symbols = _ground(pg)
-    if "ghost-positions" in tags:
-        _ghost(pg)
-    if "coupler-point" in tags:
-        _coupler(pg)
-    if "dimension-lines" in tags:
-        _dimension(pg)
+    _draw_tagged(pg, tags, (("ghost-positions", _ghost), ("coupler-point", _coupler), ("dimension-lines", _dimension)))
     _links(pg)
     _coupler_point(pg)
-    if "centre-of-gravity" in tags:
-        _cog(pg)
-    if "angle-arcs" in tags:
-        _angle_arc(pg)
-    if "vector-arrows" in tags:
-        _arrows(pg)
+    _draw_tagged(pg, tags, (("centre-of-gravity", _cog), ("angle-arcs", _angle_arc), ("vector-arrows", _arrows)))
     letters = [n[0] if style.pin == "lettered-discs" else "" for n in pg.names]
     for p, letter in zip(c.pos, letters, strict=True):
         _glyph(pg, p, c.r, style.pin, letter)
