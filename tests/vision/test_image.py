@@ -97,6 +97,13 @@ def test_ink_gray_keeps_coloured_ink_dark_where_luminance_fades_it():
     assert luminance(yellowish).min() > 0.85  # what a plain conversion would give
 
 
+def test_ink_gray_is_the_minimum_over_the_first_three_channels():
+    rng = np.random.default_rng(0)
+    for channels in (1, 2, 3, 4):
+        image = rng.random((5, 7, channels)).astype(np.float32)
+        np.testing.assert_array_equal(ink_gray(image), image[..., :3].min(axis=2))
+
+
 def test_paper_normalize_stretches_faint_scans_and_leaves_blank_pages_blank():
     rng = np.random.default_rng(0)
     page = np.full((100, 100), 0.8, np.float32) + rng.normal(0, 0.01, (100, 100)).astype(np.float32)

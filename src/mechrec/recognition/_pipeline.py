@@ -151,6 +151,7 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
             progress=None) -> Prepared:
     """Detection and connections (stages 1, 2 and the ground flags of 4)."""
     from mechrec.vision import default_model, detect, ink_gray
+    from mechrec.vision._image import paper_normalize
     from mechrec.vision.links._classifier import connection_matrix
 
     t0 = time.perf_counter()
@@ -159,7 +160,11 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
         progress("detect")
     model = model or default_model()
     floor = settings.detection_floor if model.verifier is not None else 0.0
-    det = detect(image, model, min_strength=floor)
+    # one ink gray and one stretched copy of it serve both stages (as detect and
+    # connection_matrix would compute them)
+    gray = ink_gray(image)
+    normalized = paper_normalize(gray)
+    det = detect(normalized, model, min_strength=floor, normalized=True)
     calibration = settings.joint_calibration or model.joint_calibration
     keep, probability = select_detections(det.strength, calibration=calibration,
                                           max_joints=settings.max_joints, min_probability=settings.min_probability,
@@ -174,7 +179,8 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     # the second stage's log-odds strengths are not on the [0, 1] scale the cost expects
     # (docs/recognition/settings.md)
     links = model.links if settings.learned_links else None
-    conn = connection_matrix(ink_gray(image), xy, probability, radius, links=links) if n >= 2 else np.zeros((n, n))
+    conn = (connection_matrix(gray, xy, probability, radius, links=links, normalized=normalized) if n >= 2
+            else np.zeros((n, n)))
     flags = _ground_flags(gstrength, n, settings.ground_threshold)
     if not settings.frame_edges and links is None:
         conn[np.ix_(flags, flags)] = 0.0

@@ -148,7 +148,12 @@ def ink_gray(image: np.ndarray) -> np.ndarray:
     """
     image = np.asarray(image, dtype=np.float32)
     if image.ndim == 3:
-        return image[..., :3].min(axis=2)
+        # the channels' minimum as elementwise minima: a reduction over a short last
+        # axis costs about ten times more, for the same values
+        out = image[..., 0].copy()
+        for k in range(1, min(image.shape[2], 3)):
+            np.minimum(out, image[..., k], out=out)
+        return out
     if image.ndim != 2:
         raise ValueError(f"expected a (H, W) or (H, W, C) image, got shape {image.shape}")
     return image

@@ -49,6 +49,20 @@ def test_pair_features_follow_triu_order_and_see_the_drawn_segment(drawer):
     assert pair_features(gray, pts[:1], np.ones(1), 5.0).shape == (0, N_LINK_FEATURES)
 
 
+def test_segments_sampled_together_equal_one_call_per_segment():
+    from scipy.ndimage import map_coordinates
+
+    from mechrec.vision.links._classifier import _sample_many, _segment
+
+    rng = np.random.default_rng(1)
+    ink = rng.random((40, 50)).astype(np.float32)
+    lines = [_segment(rng.uniform(-5, 55, 2), rng.uniform(-5, 55, 2), k) for k in (4, 9, 30)]
+    for line, got in zip(lines, _sample_many(ink, lines), strict=True):
+        expected = map_coordinates(ink, [line[:, 1], line[:, 0]], order=1, mode="nearest")
+        np.testing.assert_array_equal(got, expected)
+    assert _sample_many(ink, []) == []
+
+
 def test_select_detections_keeps_the_most_probable_above_the_floor():
     keep, prob = select_detections(np.array([-2.5, 4.0, 3.5, 5.0, -10.0]), max_joints=3)
     assert list(keep) == [3, 1, 2] and prob[0] > prob[1] > prob[2] >= 0.08

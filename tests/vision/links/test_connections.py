@@ -52,3 +52,14 @@ def test_lightening_a_middle_joint_breaks_the_path_through_it():
     strong = connection_strengths(gray, xy, np.array([1.0, 1.0, 1.0]), 4.0,
                                   settings=ConnectionSettings(use_line=False))
     assert strong[0, 2] < weak[0, 2]
+
+
+def test_min_pool_is_the_minimum_of_each_tile_the_last_ones_edge_padded():
+    from mechrec.vision.links._connections import _min_pool
+
+    rng = np.random.default_rng(2)
+    gray = rng.random((23, 31)).astype(np.float32)
+    for f in (1, 2, 3, 5):
+        hh, ww = -(-23 // f) * f, -(-31 // f) * f
+        pad = np.pad(gray, ((0, hh - 23), (0, ww - 31)), mode="edge")
+        np.testing.assert_array_equal(_min_pool(gray, f), pad.reshape(hh // f, f, ww // f, f).min(axis=(1, 3)))

@@ -60,13 +60,28 @@ FEATURE_NAMES = (
 N_LINK_FEATURES = len(FEATURE_NAMES)
 
 
+def _segment(a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
+    """``k`` points (x, y) evenly from ``a`` to ``b``, shape (k, 2)."""
+    t = np.linspace(0.0, 1.0, k)
+    return a + t[:, None] * (b - a)
+
+
 def _sample(ink: np.ndarray, a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
     """Values of ``ink`` at ``k`` points from ``a`` to ``b`` (bilinear), shape (k,)."""
+    return _sample_many(ink, [_segment(a, b, k)])[0]
+
+
+def _sample_many(ink: np.ndarray, lines: list[np.ndarray]) -> list[np.ndarray]:
+    """Values of ``ink`` (bilinear) at each of ``lines`` (each ``(k, 2)`` points x, y), one
+    interpolation call for all: the same values as one call per line, without the
+    call's overhead for each of a figure's hundreds of segments."""
     from scipy import ndimage as ndi
 
-    t = np.linspace(0.0, 1.0, k)
-    line = a + t[:, None] * (b - a)
-    return ndi.map_coordinates(ink, [line[:, 1], line[:, 0]], order=1, mode="nearest")
+    if not lines:
+        return []
+    pts = np.concatenate(lines)
+    vals = ndi.map_coordinates(ink, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
+    return np.split(vals, np.cumsum([len(line) for line in lines])[:-1])
 
 
 def _longest_run(below: np.ndarray) -> int:
@@ -110,11 +125,13 @@ def pair_features(
     if n < 2:
         return out
     prob = np.clip(np.asarray(probability, float), 0.0, 1.0)
-    tau = geodesic_times(gray, xy, prob, radius, settings=settings)
+    # cost_image(gray, gamma=1) is the clipped contrast itself, so the geodesic cost is
+    # its power (the same values, without the image's medians a second time)
+    cost_full = cost_image(gray, gamma=1.0)
+    tau = geodesic_times(gray, xy, prob, radius, settings=settings, cost=cost_full ** settings.gamma)
     geo = np.exp(-tau / settings.tau_scale)
 
     f, pts, rd, r = _frame(gray, xy, radius, settings)
-    cost_full = cost_image(gray, gamma=1.0)
     cost = _min_pool(cost_full, f)
     ink0 = cost < 0.5
     filled = _fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
@@ -128,6 +145,32 @@ def pair_features(
     }
     for name in maps:
         maps[name] = 1.0 - _lighten(1.0 - maps[name], pts, rd, prob, settings.light_gain)
+    everyone = np.arange(n)
+
+    # the segments of every pair first, then every map sampled along all of them at once
+    segments = []  # per pair: None (discs overlap) or (index of its main, offset and full-resolution lines)
+    main, side, full = [], [], []
+    for i, j in zip(*iu, strict=True):
+        v = pts[j] - pts[i]
+        d = float(np.hypot(*v))
+        free = d - rd[i] - rd[j]
+        if free <= 1.0:
+            segments.append(None)
+            continue
+        u = v / d
+        a, b = pts[i] + u * rd[i], pts[j] - u * rd[j]
+        k = max(4, int(free))
+        normal = np.array([-u[1], u[0]])
+        segments.append((len(main), len(side), len(full)))
+        main.append(_segment(a, b, k))
+        for o in OFFSETS:
+            for sign in (1.0, -1.0):
+                side.append(_segment(a + sign * o * r * normal, b + sign * o * r * normal, k))
+        a0, b0 = a * f, b * f  # the same segment at the image's resolution, one sample a pixel
+        full.append(_segment(a0, b0, max(4, int(free * f))))
+    on_main = {name: _sample_many(m, main) for name, m in maps.items()}
+    on_side = _sample_many(maps["band"], side)
+    on_full = _sample_many(cost_full, full)
 
     for row, (i, j) in enumerate(zip(*iu, strict=True)):
         v = pts[j] - pts[i]
@@ -136,28 +179,23 @@ def pair_features(
         feats[0], feats[1] = tau[i, j], geo[i, j]
         feats[13] = d / max(r, 1e-9)
         free = d - rd[i] - rd[j]
-        if free <= 1.0:
+        if segments[row] is None:
             feats[2:6] = 1.0
             feats[7:13] = 1.0
             feats[22] = 1.0
         else:
-            u = v / d
-            a, b = pts[i] + u * rd[i], pts[j] - u * rd[j]
-            k = max(4, int(free))
-            vals = {name: _sample(m, a, b, k) for name, m in maps.items()}
+            m0, s0, f0 = segments[row]
+            vals = {name: on_main[name][m0] for name in maps}
             feats[2:6] = [float(vals[m].mean()) for m in ("raw", "filled", "band", "enclosed")]
             feats[6] = _longest_run(vals["filled"] < 0.5) / max(r, 1e-9)
-            normal = np.array([-u[1], u[0]])
-            for q, o in enumerate(OFFSETS):
-                s = [float(_sample(maps["band"], a + sign * o * r * normal, b + sign * o * r * normal, k).mean())
-                     for sign in (1.0, -1.0)]
+            for q in range(len(OFFSETS)):
+                s = [float(on_side[s0 + 2 * q + h].mean()) for h in (0, 1)]
                 feats[7 + q], feats[10 + q] = max(s), min(s)
-            a0, b0 = a * f, b * f  # the same segment at the image's resolution, one sample a pixel
-            full = _sample(cost_full, a0, b0, max(4, int(free * f))) < 0.5
-            feats[21] = _interior_gaps(full) / max(free / max(r, 1e-9), 1.0)
-            feats[22] = float(full.mean())
+            ink_full = on_full[f0] < 0.5
+            feats[21] = _interior_gaps(ink_full) / max(free / max(r, 1e-9), 1.0)
+            feats[22] = float(ink_full.mean())
         # other detections near the segment's interior
-        others = np.setdiff1d(np.arange(n), [i, j])
+        others = everyone[(everyone != i) & (everyone != j)]
         if len(others) and d > 0:
             w = pts[others] - pts[i]
             t = (w @ v) / (d * d)
@@ -180,21 +218,23 @@ def pair_features(
 
 
 def connection_matrix(gray: np.ndarray, xy: np.ndarray, light: np.ndarray, radius: np.ndarray | float, *,
-                      links: LinkModel | None = None) -> np.ndarray:
+                      links: LinkModel | None = None, normalized: np.ndarray | None = None) -> np.ndarray:
     """Connection strengths (N, N) of detections: the classifier's, or the paper's without one.
 
     ``gray`` is the ink-dark grayscale figure (:func:`mechrec.vision.ink_gray`);
     ``light`` the per-joint strengths that lighten other joints' patches (the
     classifier expects the probability that each detection is a joint). With
     ``links`` the strengths are :meth:`LinkModel.strengths` on the paper-normalised
-    image, else :func:`mechrec.vision.connection_strengths`.
+    image, else :func:`mechrec.vision.connection_strengths`. ``normalized`` is
+    ``paper_normalize(gray)`` when the caller has it already (default None: computed
+    here), so that recognition stretches the image once for both stages.
     """
     from mechrec.vision._image import paper_normalize
     from mechrec.vision.links._connections import connection_strengths
 
     if links is None:
         return connection_strengths(gray, xy, light, radius)
-    return links.strengths(paper_normalize(gray), xy, light, radius)
+    return links.strengths(paper_normalize(gray) if normalized is None else normalized, xy, light, radius)
 
 
 @dataclass(frozen=True)

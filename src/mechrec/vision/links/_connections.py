@@ -73,12 +73,22 @@ class ConnectionSettings:
 
 
 def _min_pool(gray: np.ndarray, f: int) -> np.ndarray:
+    """Minimum over each ``f`` x ``f`` tile (the last ones padded by the edge values).
+
+    Taken as ``f * f`` elementwise minima of strided views, several times faster
+    than a reduction over two short axes, for the same values.
+    """
     if f <= 1:
         return gray
     h, w = gray.shape
     hh, ww = -(-h // f) * f, -(-w // f) * f
-    pad = np.pad(gray, ((0, hh - h), (0, ww - w)), mode="edge")
-    return pad.reshape(hh // f, f, ww // f, f).min(axis=(1, 3))
+    pad = np.pad(gray, ((0, hh - h), (0, ww - w)), mode="edge") if (hh, ww) != (h, w) else gray
+    out = pad[0::f, 0::f].copy()
+    for dy in range(f):
+        for dx in range(f):
+            if dy or dx:
+                np.minimum(out, pad[dy::f, dx::f], out=out)
+    return out
 
 
 def _disc_mask(shape, cy, cx, r):
@@ -130,20 +140,23 @@ def geodesic_times(
     radius: np.ndarray | float,
     *,
     settings: ConnectionSettings = ConnectionSettings(),
+    cost: np.ndarray | None = None,
 ) -> np.ndarray:
     """Normalised geodesic time ``tau`` of every pair, (N, N), diagonal 0.
 
     ``tau = t / d``: the least cumulative cost between the rims of the two free
     discs divided by the rim-to-rim distance, i.e. the mean cost per pixel along the
     best path (0 on ink, 1 on paper). Pairs whose discs overlap get 0. Parameters as
-    :func:`connection_strengths`.
+    :func:`connection_strengths`; ``cost`` is ``cost_image(gray, gamma=settings.gamma)``
+    when the caller has it (default None: computed here; its medians are a good part
+    of the cost of a small figure).
     """
     n = len(np.asarray(xy).reshape(-1, 2))
     tau = np.zeros((n, n))
     if n < 2:
         return tau
     f, pts, rd, _ = _frame(gray, xy, radius, settings)
-    base = _min_pool(cost_image(gray, gamma=settings.gamma), f)
+    base = _min_pool(cost_image(gray, gamma=settings.gamma) if cost is None else cost, f)
     lit = _lighten(base.copy(), pts, rd, strength, settings.light_gain)
     h, w = base.shape
     for i in range(n - 1):
