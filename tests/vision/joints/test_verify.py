@@ -75,6 +75,62 @@ def test_exported_trees_equal_scikit_learns_decision_function():
     np.testing.assert_allclose(trees.decision_function(Xt), clf.decision_function(Xt), rtol=1e-5, atol=1e-5)
 
 
+def test_trees_descend_as_one_sample_at_a_time_does():
+    """The batched descent (buffers, a children table) gives each sample's own leaf sum."""
+    trees = default_model().verifier.joint
+    rng = np.random.default_rng(3)
+    X = (rng.normal(size=(50, int(trees.feature.max()) + 1)) * 2).astype(np.float32)
+    X[rng.random(X.shape) < 0.05] = np.nan  # NaN goes right, as `x <= threshold` is false
+    expected = []
+    for x in X:
+        total = 0.0
+        for t in range(len(trees.feature)):
+            m = 0
+            while not trees.leaf[t, m]:
+                m = trees.left[t, m] if x[trees.feature[t, m]] <= trees.threshold[t, m] else trees.right[t, m]
+            total += float(trees.value[t, m])
+        expected.append(trees.baseline + total)
+    np.testing.assert_allclose(trees.decision_function(X), expected, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(trees.decision_function(X[7:9]), trees.decision_function(X)[7:9])
+    assert trees.decision_function(X[:0]).shape == (0,)
+
+
+def test_polar_ink_equals_sampling_every_angle_of_every_circle(drawer):
+    from scipy.ndimage import map_coordinates
+
+    from mechrec.vision.joints._features import ANGLES, RADII, SECTORS
+
+    gray, joints = _pin_image(drawer)
+    xy = np.vstack([joints, joints + 2.3, [[-4.0, 7.5]]])
+    radius = np.array([5.0, 4.2, 6.1, 5.0, 3.3, 5.5, 2.0])
+    theta = np.arange(ANGLES) * (2 * np.pi / ANGLES)
+    rho = np.asarray(RADII)[None, :, None] * radius[:, None, None]
+    x = xy[:, 0, None, None] + rho * np.cos(theta)
+    y = xy[:, 1, None, None] + rho * np.sin(theta)
+    ink = 1.0 - map_coordinates(gray.astype(np.float32), [y.ravel(), x.ravel()], order=1, mode="constant", cval=1.0)
+    expected = ink.reshape(len(xy), len(RADII), SECTORS, -1).max(axis=-1)
+    np.testing.assert_array_equal(polar_ink(gray, xy, radius), expected)
+
+
+def test_recentre_scores_the_fine_grid_centre_once_with_the_same_result(drawer):
+    from mechrec.vision.joints._verify import COARSE_OFFSETS, FINE_OFFSETS, offsets_features
+
+    gray, joints = _pin_image(drawer)
+    trees = default_model().verifier.joint
+    xy = joints + np.array([[3.0, -2.0], [-4.5, 1.0], [0.5, 0.5]])
+    radius = np.full(3, 5.0)
+    context = np.tile(np.array([1.0, -2.0, 0.0, 0.0, 0.0, 1.1], np.float32), (3, 1))
+    expected_xy, expected_score = xy, None
+    for offsets in (COARSE_OFFSETS, FINE_OFFSETS):  # both grids scored in full
+        pos, feats = offsets_features(gray, expected_xy, radius, context, offsets)
+        s = trees.decision_function(feats).reshape(3, len(offsets))
+        best = s.argmax(axis=1)
+        expected_xy, expected_score = pos[np.arange(3), best], s[np.arange(3), best]
+    got_xy, got_score = recentre(gray, xy, radius, context, trees)
+    np.testing.assert_array_equal(got_xy, expected_xy)
+    np.testing.assert_array_equal(got_score, expected_score)
+
+
 def test_merge_keeps_the_strongest_of_candidates_on_one_pin():
     xy = np.array([[0.0, 0.0], [4.0, 0.0], [40.0, 0.0]])
     keep = merge(xy, np.array([1.0, 2.0, 0.5]), np.full(3, 5.0), 1.5)

@@ -59,18 +59,35 @@ def polar_ink(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.ndarra
     Returns
     -------
     (n, len(RADII), SECTORS) float32 ndarray
+
+    The circle of radius 0 is the centre itself, sampled once instead of ``ANGLES``
+    times; the sectors pool the gray by a minimum before it is turned into ink
+    (``1 - gray``, monotone, so the same values), on a third of the samples.
     """
     from scipy.ndimage import map_coordinates
 
     xy = np.asarray(xy, float).reshape(-1, 2)
     n = len(xy)
+    gray = np.asarray(gray, np.float32)
     theta = np.arange(ANGLES) * (2 * np.pi / ANGLES)
-    rho = np.asarray(RADII)[None, :, None] * np.asarray(radius, float)[:, None, None]  # (n, R, 1)
-    x = xy[:, 0, None, None] + rho * np.cos(theta)  # (n, R, A)
-    y = xy[:, 1, None, None] + rho * np.sin(theta)
-    ink = 1.0 - map_coordinates(np.asarray(gray, np.float32), [y.ravel(), x.ravel()], order=1, mode="constant",
-                                cval=1.0)
-    return ink.reshape(n, len(RADII), SECTORS, ANGLES // SECTORS).max(axis=-1).astype(np.float32)
+    radii = np.asarray(RADII)
+    ring = radii != 0
+    rho = radii[ring][None, :, None] * np.asarray(radius, float)[:, None, None]  # (n, R', 1)
+    coords = np.empty((2, n, int(ring.sum()), ANGLES))
+    np.multiply(rho, np.sin(theta), out=coords[0])
+    coords[0] += xy[:, 1, None, None]
+    np.multiply(rho, np.cos(theta), out=coords[1])
+    coords[1] += xy[:, 0, None, None]
+    samples = map_coordinates(gray, coords.reshape(2, -1), order=1, mode="constant", cval=1.0)
+    samples = samples.reshape(n, -1, SECTORS, ANGLES // SECTORS)
+    lightest = samples[..., 0].copy()
+    for k in range(1, ANGLES // SECTORS):
+        np.minimum(lightest, samples[..., k], out=lightest)
+    centre = map_coordinates(gray, [xy[:, 1], xy[:, 0]], order=1, mode="constant", cval=1.0)
+    out = np.empty((n, len(RADII), SECTORS), np.float32)
+    out[:, ring] = 1.0 - lightest
+    out[:, ~ring] = (1.0 - centre)[:, None, None]
+    return out
 
 
 def shape_features(polar: np.ndarray) -> np.ndarray:

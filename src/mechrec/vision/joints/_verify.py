@@ -90,29 +90,42 @@ class Trees:
         """Log-odds of the positive class, ``(n,)`` float64.
 
         All trees descend together on flat arrays in which a leaf is its own
-        child, so ``depth`` steps of a few gathers reach every leaf.
+        child, so ``depth`` steps of a few gathers reach every leaf; the steps
+        gather into buffers allocated once (a step's arrays are samples x trees).
         """
         X = np.asarray(X, np.float32)
         n, (n_trees, m) = len(X), self.feature.shape
-        feature, threshold, left, right = self._flat
-        node = np.broadcast_to(np.arange(n_trees) * m, (n, n_trees)).copy()  # flat node index
-        base = (np.arange(n) * X.shape[1])[:, None]
+        feature, threshold, children = self._flat
+        node = np.empty((n, n_trees), np.intp)  # flat node index
+        node[:] = np.arange(n_trees) * m
+        base = (np.arange(n, dtype=np.intp) * X.shape[1])[:, None]
         flat_x = X.ravel()
+        index, nxt = np.empty_like(node), np.empty_like(node)
+        x, thr = np.empty(node.shape, np.float32), np.empty(node.shape, np.float32)
+        go_left = np.empty(node.shape, bool)
         for _ in range(self.depth):  # one step down every tree at once
-            go_left = flat_x[base + feature[node]] <= threshold[node]
-            node = np.where(go_left, left[node], right[node])
+            np.take(feature, node, out=index, mode="clip")
+            index += base
+            np.take(flat_x, index, out=x, mode="clip")
+            np.take(threshold, node, out=thr, mode="clip")
+            np.less_equal(x, thr, out=go_left)
+            node <<= 1  # children[2 * node] is the right child, children[2 * node + 1] the left
+            node += go_left
+            np.take(children, node, out=nxt, mode="clip")
+            node, nxt = nxt, node
         return self.baseline + self.value.ravel()[node].sum(axis=1, dtype=np.float64)
 
     @cached_property
     def _flat(self):
-        """Flat ``feature, threshold, left, right`` with leaves looping to themselves."""
+        """Flat ``feature, threshold`` and ``children`` (right, left per node) with leaves looping to themselves."""
         n_trees, m = self.feature.shape
         offset = (np.arange(n_trees) * m)[:, None]
         own = offset + np.arange(m)[None, :]
         left = np.where(self.leaf, own, offset + self.left).ravel()
         right = np.where(self.leaf, own, offset + self.right).ravel()
         feature = np.where(self.leaf, 0, self.feature).astype(np.intp).ravel()
-        return feature, self.threshold.ravel(), left, right
+        children = np.stack([right, left], axis=1).astype(np.intp).ravel()
+        return feature, self.threshold.ravel(), children
 
     def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {f"{prefix}_{k}": np.asarray(getattr(self, k)) for k in
@@ -289,14 +302,21 @@ def recentre(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, context: np.n
         The joint trees' log-odds at the new position (unshifted).
     """
     n = len(xy)
-    score = np.full(n, -np.inf)
-    for offsets in (COARSE_OFFSETS, FINE_OFFSETS):
-        pos, feats = offsets_features(gray, xy, radius, context, offsets)
-        s = trees.decision_function(feats).reshape(n, len(offsets))
-        best = s.argmax(axis=1)
-        xy = pos[np.arange(n), best]
-        score = s[np.arange(n), best]
-    return xy, score
+    pos, feats = offsets_features(gray, xy, radius, context, COARSE_OFFSETS)
+    s = trees.decision_function(feats).reshape(n, len(COARSE_OFFSETS))
+    best = s.argmax(axis=1)
+    xy, score = pos[np.arange(n), best], s[np.arange(n), best]
+    # the fine grid's centre is the coarse winner itself, already scored
+    centre = np.flatnonzero(~FINE_OFFSETS.any(axis=1))
+    ring = np.flatnonzero(FINE_OFFSETS.any(axis=1))
+    pos = np.empty((n, len(FINE_OFFSETS), 2))
+    pos[:, centre] = xy[:, None, :]
+    pos[:, ring], feats = offsets_features(gray, xy, radius, context, FINE_OFFSETS[ring])
+    s = np.empty((n, len(FINE_OFFSETS)))
+    s[:, centre] = score[:, None]
+    s[:, ring] = trees.decision_function(feats).reshape(n, len(ring))
+    best = s.argmax(axis=1)
+    return pos[np.arange(n), best], s[np.arange(n), best]
 
 
 SEED_LEVELS = 1.5
