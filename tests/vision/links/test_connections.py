@@ -63,3 +63,25 @@ def test_min_pool_is_the_minimum_of_each_tile_the_last_ones_edge_padded():
         hh, ww = -(-23 // f) * f, -(-31 // f) * f
         pad = np.pad(gray, ((0, hh - 23), (0, ww - 31)), mode="edge")
         np.testing.assert_array_equal(_min_pool(gray, f), pad.reshape(hh // f, f, ww // f, f).min(axis=(1, 3)))
+
+
+def test_the_rim_search_stops_early_with_each_rims_least_time_of_the_full_map():
+    from skimage.graph import MCP_Geometric
+
+    from mechrec.vision.links._connections import _RimSearch
+
+    rng = np.random.default_rng(4)
+    cost = rng.random((37, 52)).astype(np.float32) ** 3
+    rims = [(np.array([5, 5, 6]), np.array([40, 41, 40])), (np.array([30, 31]), np.array([10, 10])),
+            (np.array([20]), np.array([51]))]
+    full, _ = MCP_Geometric(cost, fully_connected=True).find_costs([(2, 3)])
+    search = _RimSearch(cost, fully_connected=True)
+    search.rim_of = {}
+    for k, (ys, xs) in enumerate(rims):
+        for flat in (ys + xs * cost.shape[0]).tolist():
+            search.rim_of.setdefault(flat, []).append(k)
+    search.waiting = set(range(len(rims)))
+    early, _ = search.find_costs([(2, 3)])
+    for ys, xs in rims:
+        assert np.min(early[ys, xs]) == np.min(full[ys, xs])
+    assert np.isinf(early).any()  # it stopped before settling the whole map

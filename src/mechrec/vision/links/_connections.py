@@ -133,6 +133,27 @@ def _lighten(cost, pts, rd, strength, gain):
     return cost
 
 
+class _RimSearch(MCP_Geometric):
+    """Least-cost map from one source that stops once every partner's rim is reached.
+
+    Dijkstra settles pixels in order of cumulative cost, so the first pixel of a rim
+    to be settled holds that rim's least time, and no other rim pixel (settled later,
+    or not at all) holds less: the search stops when each rim has had one, instead of
+    settling every rim pixel (the far side of a partner's lightened disc is among the
+    last pixels reached, often with most of the region of interest). Set ``rim_of``
+    (flat Fortran-order pixel index, as the search reports it, -> partners whose rim
+    holds it) and ``waiting`` (partners with a non-empty rim) before each search.
+    """
+
+    def goal_reached(self, index, cumcost):
+        owners = self.rim_of.get(index)
+        if owners is not None:
+            self.waiting.difference_update(owners)
+            if not self.waiting:
+                return 2  # stop the search
+        return 0
+
+
 def geodesic_times(
     gray: np.ndarray,
     xy: np.ndarray,
@@ -181,10 +202,14 @@ def geodesic_times(
             yy, xx = np.ogrid[sl[0], sl[1]]
             ys, xs = np.nonzero(m & ((yy - cy) ** 2 + (xx - cx) ** 2 > rd[j] ** 2))
             rims.append((ys + sl[0].start, xs + sl[1].start))
-        ends = [(int(a), int(b)) for ys, xs in rims for a, b in zip(ys, xs, strict=True)]
         dist = np.hypot(*(pts[partners] - pts[i]).T) - rd[i] - rd[partners]
-        mcp = MCP_Geometric(roi, fully_connected=True)
-        times, _ = mcp.find_costs([start], ends=ends or None, find_all_ends=True)
+        mcp = _RimSearch(roi, fully_connected=True)
+        mcp.rim_of = {}
+        for k, (ys, xs) in enumerate(rims):
+            for flat in (ys + xs * roi.shape[0]).tolist():
+                mcp.rim_of.setdefault(flat, []).append(k)
+        mcp.waiting = {k for k, (ys, _) in enumerate(rims) if len(ys)}
+        times, _ = mcp.find_costs([start])
         for j, (ys, xs), d in zip(partners, rims, dist, strict=True):
             t = float(np.min(times[ys, xs])) if len(ys) else np.inf
             tau[i, j] = tau[j, i] = 0.0 if d <= 1.0 else min(t / d, 1.0)
