@@ -52,3 +52,32 @@ def test_no_patches_give_no_rows_of_the_usual_width():
     one = patch_features(np.ones((1, side + 2, side + 2), np.float32), 10, params)
     none = patch_features(np.zeros((0, side + 2, side + 2), np.float32), 10, params)
     assert none.shape == (0, one.shape[1]) and none.dtype == one.dtype
+
+
+def test_block_map_equals_the_plain_formulas_bit_for_bit(drawing):
+    """In-place arithmetic and a platform-integer bin index change no value of the map."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    params = HOGParams(eps=0.1)
+    rng = np.random.default_rng(5)
+    gray = np.clip(drawing[:, 3:] + rng.normal(0, 0.02, drawing[:, 3:].shape), 0, 1).astype(np.float32)
+    g_row, g_col = np.zeros_like(gray), np.zeros_like(gray)
+    g_row[1:-1, :] = gray[2:, :] - gray[:-2, :]
+    g_col[:, 1:-1] = gray[:, 2:] - gray[:, :-2]
+    c, nb = params.cell, params.orientations
+    n_cr, n_cc = gray.shape[0] // c, gray.shape[1] // c
+    g_row, g_col = g_row[: n_cr * c, : n_cc * c], g_col[: n_cr * c, : n_cc * c]
+    mag = np.sqrt(g_row * g_row + g_col * g_col)
+    t = np.arctan2(g_row, g_col) * np.float32(nb / np.pi) + np.float32(2 * nb)
+    bins = t.astype(np.int32) % nb
+    rows = (np.arange(n_cr * c, dtype=np.int32) // c)[:, None]
+    cols = (np.arange(n_cc * c, dtype=np.int32) // c)[None, :]
+    hist = np.bincount(((rows * n_cc + cols) * nb + bins).ravel(), weights=mag.ravel(), minlength=n_cr * n_cc * nb)
+    hist = (hist / (c * c)).reshape(n_cr, n_cc, nb).astype(np.float32)
+    blocks = np.moveaxis(sliding_window_view(hist, (2, 2), axis=(-3, -2)), -3, -1)
+    axes = (-3, -2, -1)
+    out = blocks / np.sqrt((blocks * blocks).sum(axis=axes, keepdims=True) + np.float32(params.eps**2))
+    nu = np.sqrt((out * out).sum(axis=axes, keepdims=True))
+    out = np.minimum(out, np.float32(0.2) * nu)
+    out *= nu / np.maximum(np.sqrt((out * out).sum(axis=axes, keepdims=True)), np.float32(1e-12))
+    np.testing.assert_array_equal(hog_map(gray, params), out.astype(np.float32))

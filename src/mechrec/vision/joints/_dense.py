@@ -124,7 +124,8 @@ def score_level(gray: np.ndarray, scale: float, windows: dict[str, tuple[np.ndar
     sy, sx = level.shape[0] / gray.shape[0], level.shape[1] / gray.shape[1]  # exact, after size rounding
     # pad with paper so that windows centred on the image border are scored too
     pad = (big // 2 + 1) * c
-    padded = np.pad(level, pad, mode="constant", constant_values=1.0)
+    padded = np.full((level.shape[0] + 2 * pad, level.shape[1] + 2 * pad), 1.0, np.float32)  # np.pad, faster
+    padded[pad : pad + level.shape[0], pad : pad + level.shape[1]] = level
     blocks = hog_map(padded, hog)
     rows = blocks.shape[0] - (big - hog.block)
     cols = blocks.shape[1] - (big - hog.block)

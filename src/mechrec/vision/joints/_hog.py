@@ -56,10 +56,12 @@ class HOGParams:
 
 def _gradients(gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Central differences, zero on the border rows/columns (as scikit-image)."""
-    g_row = np.zeros_like(gray)
-    g_col = np.zeros_like(gray)
-    g_row[1:-1, :] = gray[2:, :] - gray[:-2, :]
-    g_col[:, 1:-1] = gray[:, 2:] - gray[:, :-2]
+    g_row = np.empty_like(gray)
+    g_col = np.empty_like(gray)
+    g_row[[0, -1], :] = 0
+    g_col[:, [0, -1]] = 0
+    np.subtract(gray[2:, :], gray[:-2, :], out=g_row[1:-1, :])
+    np.subtract(gray[:, 2:], gray[:, :-2], out=g_col[:, 1:-1])
     return g_row, g_col
 
 
@@ -69,7 +71,9 @@ def _cell_histograms(g_row: np.ndarray, g_col: np.ndarray, params: HOGParams) ->
     n_cr, n_cc = g_row.shape[0] // c, g_row.shape[1] // c
     g_row = g_row[: n_cr * c, : n_cc * c]
     g_col = g_col[: n_cr * c, : n_cc * c]
-    mag = np.sqrt(g_row * g_row + g_col * g_col)
+    mag = g_row * g_row
+    mag += g_col * g_col
+    np.sqrt(mag, out=mag)
     # unsigned orientation bin, floor(((atan2 in degrees) mod 180) / (180 / nb)); the
     # modulo is done on integers, a float modulo costs more than the rest together
     t = np.arctan2(g_row, g_col)
@@ -77,11 +81,14 @@ def _cell_histograms(g_row: np.ndarray, g_col: np.ndarray, params: HOGParams) ->
     t += np.float32(2 * nb)
     bins = t.astype(np.int32)
     bins %= nb
-    rows = (np.arange(n_cr * c, dtype=np.int32) // c)[:, None]
-    cols = (np.arange(n_cc * c, dtype=np.int32) // c)[None, :]
-    index = (rows * n_cc + cols) * nb + bins
+    # flat (cell, bin) index, built in the platform integer that bincount counts in
+    index = np.empty(bins.shape, np.intp)
+    np.add((np.arange(n_cr * c, dtype=np.intp) // c * (n_cc * nb))[:, None],
+           (np.arange(n_cc * c, dtype=np.intp) // c * nb)[None, :], out=index)
+    index += bins
     hist = np.bincount(index.ravel(), weights=mag.ravel(), minlength=n_cr * n_cc * nb)
-    return (hist / (c * c)).reshape(n_cr, n_cc, nb).astype(np.float32)
+    hist /= c * c
+    return hist.reshape(n_cr, n_cc, nb).astype(np.float32)
 
 
 def _normalize_blocks(hist: np.ndarray, params: HOGParams) -> np.ndarray:
@@ -96,9 +103,9 @@ def _normalize_blocks(hist: np.ndarray, params: HOGParams) -> np.ndarray:
     # the clipping threshold and the target norm scale with it (the usual L2-Hys when
     # eps is negligible)
     nu = np.sqrt((out * out).sum(axis=axes, keepdims=True))
-    out = np.minimum(out, np.float32(0.2) * nu)
+    np.minimum(out, np.float32(0.2) * nu, out=out)  # in place: the same memory layout, so the same sums
     out *= nu / np.maximum(np.sqrt((out * out).sum(axis=axes, keepdims=True)), np.float32(1e-12))
-    return out.astype(np.float32)
+    return out.astype(np.float32, copy=False)
 
 
 def hog_map(gray: np.ndarray, params: HOGParams = HOGParams()) -> np.ndarray:
