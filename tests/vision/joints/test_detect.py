@@ -128,3 +128,42 @@ def test_mean_shift_starts_from_the_strongest_maxima_only():
     top = xy[np.argsort(-strength)[:3]]
     want = np.array([(xs[c], ys[r]) for r, c in strong])
     assert all(np.hypot(*(want - p).T).min() < 8.0 for p in top)
+
+
+def test_mean_shift_windows_give_the_all_pairs_modes():
+    """The modes climbed on each mode's window of grid points are those of the plain
+    all-pairs mean shift (every positive grid point against every mode)."""
+    from scipy.ndimage import maximum_filter
+
+    from mechrec.vision.joints._detect import HeatMap, mean_shift_maxima
+
+    n, spacing = 60, 4.0
+    ys = xs = np.arange(n) * spacing + 1.5
+    gy, gx = np.meshgrid(ys, xs, indexing="ij")
+    hm = np.full((n, n), -1.0)
+    for (x, y), s in zip([(50.0, 60.0), (120.0, 70.0), (180.0, 200.0), (133.0, 77.0)], [3.0, 2.0, 4.0, 1.5],
+                         strict=True):
+        hm = np.maximum(hm, s * np.exp(-((gx - x) ** 2 + (gy - y) ** 2) / 60.0) - 0.5)
+    hm = hm.astype(np.float32)
+    level = np.zeros((n, n), int)
+    level[:, n // 2:] = 1
+    heat = HeatMap(ys, xs, hm, level, np.array([6.0, 9.0]))
+    xy, _, _ = mean_shift_maxima(heat, min_strength=0.0)
+
+    positive = hm > 0.0
+    peaks = positive & (hm == maximum_filter(hm, size=3, mode="constant", cval=-10.0))
+    py, px = np.nonzero(peaks)
+    modes = np.column_stack([xs[px], ys[py]])
+    band = np.maximum(heat.radius[level[py, px]], spacing * 1.01)
+    qy, qx = np.nonzero(positive)
+    points, weight = np.column_stack([xs[qx], ys[qy]]), hm[qy, qx].astype(float)
+    for _ in range(50):
+        near = ((modes[:, None, :] - points[None]) ** 2).sum(axis=-1) <= band[:, None] ** 2
+        w = near * weight
+        total = w.sum(axis=1)
+        new = np.where(total[:, None] > 0, (w @ points) / np.maximum(total, 1e-12)[:, None], modes)
+        moved, modes = np.abs(new - modes).max(), new
+        if moved < 0.05:
+            break
+    assert len(xy) >= 3
+    assert all(np.hypot(*(modes - p).T).min() < 1e-9 for p in xy)

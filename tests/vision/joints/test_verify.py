@@ -110,6 +110,13 @@ def test_polar_ink_equals_sampling_every_angle_of_every_circle(drawer):
     ink = 1.0 - map_coordinates(gray.astype(np.float32), [y.ravel(), x.ravel()], order=1, mode="constant", cval=1.0)
     expected = ink.reshape(len(xy), len(RADII), SECTORS, -1).max(axis=-1)
     np.testing.assert_array_equal(polar_ink(gray, xy, radius), expected)
+    one = np.full(len(xy), 4.5)  # one radius for all: the offsets are computed once
+    rho = np.asarray(RADII)[None, :, None] * one[:, None, None]
+    x = xy[:, 0, None, None] + rho * np.cos(theta)
+    y = xy[:, 1, None, None] + rho * np.sin(theta)
+    ink = 1.0 - map_coordinates(gray.astype(np.float32), [y.ravel(), x.ravel()], order=1, mode="constant", cval=1.0)
+    np.testing.assert_array_equal(polar_ink(gray, xy, one), ink.reshape(len(xy), len(RADII), SECTORS, -1).max(axis=-1))
+    assert polar_ink(gray, xy[:0], one[:0]).shape == (0, len(RADII), SECTORS)
 
 
 def test_recentre_scores_the_fine_grid_centre_once_with_the_same_result(drawer):

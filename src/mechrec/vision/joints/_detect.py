@@ -177,20 +177,25 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
     x0, y0 = float(heat.xs[0]), float(heat.ys[0])
     n_r, n_c = hm.shape
 
-    def window(modes):
-        """Grid points (x, y), weights and heat around each mode, masked to its kernel."""
+    def window(modes, heat: bool = False):
+        """Grid points (x, y) and weights (or, with ``heat``, the heat) around each mode,
+        masked to its kernel. The row and column terms are computed on their own axes
+        and broadcast (the same values); the weights need no test of ``positive``, as
+        ``weight_map`` is 0 wherever it fails."""
         r = np.rint((modes[:, 1] - y0) / spacing).astype(int)[:, None, None] + off[None, :, None]
         c = np.rint((modes[:, 0] - x0) / spacing).astype(int)[:, None, None] + off[None, None, :]
-        inside = (r >= 0) & (r < n_r) & (c >= 0) & (c < n_c)
+        inside = ((r >= 0) & (r < n_r)) & ((c >= 0) & (c < n_c))
         r, c = np.clip(r, 0, n_r - 1), np.clip(c, 0, n_c - 1)
         gx, gy = x0 + c * spacing, y0 + r * spacing
+        near = inside & ((gx - modes[:, 0, None, None]) ** 2 + (gy - modes[:, 1, None, None]) ** 2
+                         <= band[:, None, None] ** 2)
         gx, gy = np.broadcast_to(gx, inside.shape), np.broadcast_to(gy, inside.shape)
-        near = inside & positive[r, c] & ((gx - modes[:, 0, None, None]) ** 2 + (gy - modes[:, 1, None, None]) ** 2
-                                          <= band[:, None, None] ** 2)
-        return gx, gy, np.where(near, weight_map[r, c], 0.0), np.where(near, hm[r, c], -np.inf)
+        if heat:
+            return np.where(near & positive[r, c], hm[r, c], -np.inf)
+        return gx, gy, np.where(near, weight_map[r, c], 0.0)
 
     for _ in range(max_iter):
-        gx, gy, w, _ = window(modes)
+        gx, gy, w = window(modes)
         total = w.sum(axis=(1, 2))
         mean = np.column_stack([(w * gx).sum(axis=(1, 2)), (w * gy).sum(axis=(1, 2))])
         mean /= np.maximum(total, 1e-12)[:, None]
@@ -199,7 +204,7 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
         modes = new
         if moved < tol:
             break
-    strength = window(modes)[3].max(axis=(1, 2))
+    strength = window(modes, heat=True).max(axis=(1, 2))
     order = np.argsort(-strength, kind="stable")
     modes, strength, band = modes[order], strength[order], band[order]
     dist = np.hypot(*(modes[:, None, :] - modes[None, :, :]).transpose(2, 0, 1))

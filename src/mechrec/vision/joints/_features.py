@@ -72,14 +72,20 @@ def polar_ink(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.ndarra
     theta = np.arange(ANGLES) * (2 * np.pi / ANGLES)
     radii = np.asarray(RADII)
     ring = radii != 0
-    rho = radii[ring][None, :, None] * np.asarray(radius, float)[:, None, None]  # (n, R', 1)
+    radius = np.asarray(radius, float)
     coords = np.empty((2, n, int(ring.sum()), ANGLES))
-    np.multiply(rho, np.sin(theta), out=coords[0])
-    coords[0] += xy[:, 1, None, None]
-    np.multiply(rho, np.cos(theta), out=coords[1])
-    coords[1] += xy[:, 0, None, None]
+    if n and np.all(radius == radius[0]):  # one radius (the second stage's figure radius): one ring of offsets
+        rho = radii[ring][:, None] * radius[0]  # (R', 1)
+        np.add(xy[:, 1, None, None], rho * np.sin(theta), out=coords[0])
+        np.add(xy[:, 0, None, None], rho * np.cos(theta), out=coords[1])
+    else:
+        rho = radii[ring][None, :, None] * radius[:, None, None]  # (n, R', 1)
+        np.multiply(rho, np.sin(theta), out=coords[0])
+        coords[0] += xy[:, 1, None, None]
+        np.multiply(rho, np.cos(theta), out=coords[1])
+        coords[1] += xy[:, 0, None, None]
     samples = map_coordinates(gray, coords.reshape(2, -1), order=1, mode="constant", cval=1.0)
-    samples = samples.reshape(n, -1, SECTORS, ANGLES // SECTORS)
+    samples = samples.reshape(n, coords.shape[2], SECTORS, ANGLES // SECTORS)
     lightest = samples[..., 0].copy()
     for k in range(1, ANGLES // SECTORS):
         np.minimum(lightest, samples[..., k], out=lightest)
