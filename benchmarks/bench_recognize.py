@@ -1,6 +1,7 @@
 """Recognition speed and memory: in-process per run, the whole command, peak RSS.
 
     python benchmarks/bench_recognize.py [--repeats 3]
+    python benchmarks/bench_recognize.py --baseline OTHER/src [--repeats 5]
 
 Prints a table: median in-process time of `recognize_array` (detect, connect,
 optimize) on rendered 800x600 figures, the median wall time of the whole
@@ -9,6 +10,11 @@ the command on a 1500x1100 figure and on a 10000x8000 one (downscaled for
 detection), from /usr/bin/time -v when it exists, else resource.getrusage.
 Then the local search's cost: `optimize` on the same prepared detections with
 ``RecognitionSettings(climb=0)`` and with the default, alternating, medians.
+
+With ``--baseline``, only the in-process stages instead, of two versions side by
+side: this checkout's ``src`` and another one's (e.g. a ``git worktree`` of an
+earlier commit), each in its own process, the two alternating run by run (one busy at
+a time), medians and their ratio; a loaded machine slows both alike.
 """
 
 from __future__ import annotations
@@ -43,10 +49,69 @@ def peak_rss_mb(cmd: list[str]) -> float:
     return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 
 
+def _worker() -> None:
+    """Serve ``figure seed`` lines from stdin: the stage timings of one run as a JSON line."""
+    import json
+
+    arrays = []
+    for top, style, seed in FIGURES:
+        image, _ = render_example(top, style=style, rng=seed, width=800, height=600)
+        arrays.append(np.asarray(image, np.float32) / 255.0)
+    recognize_array(arrays[0], rng=0)  # warm the model cache
+    print("ready", flush=True)
+    for line in sys.stdin:
+        fig, seed = map(int, line.split())
+        print(json.dumps(recognize_array(arrays[fig], rng=seed).timing_s), flush=True)
+
+
+def side_by_side(baseline: Path, repeats: int) -> None:
+    """Stage medians of the ``baseline`` source tree (before) and of this one (after), alternating."""
+    import json
+    import os
+
+    trees = {"before": Path(baseline).resolve(), "after": Path(__file__).resolve().parents[1] / "src"}
+    workers = {}
+    for name, src in trees.items():
+        env = {**os.environ, "PYTHONPATH": str(src)}
+        workers[name] = subprocess.Popen([sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, text=True, env=env)
+        if workers[name].stdout.readline().strip() != "ready":
+            raise SystemExit(f"the {name} worker ({src}) did not start")
+    times = {name: [[] for _ in FIGURES] for name in trees}
+    for k in range(repeats):
+        for fig in range(len(FIGURES)):
+            order = list(trees) if (k + fig) % 2 == 0 else list(trees)[::-1]
+            for name in order:
+                workers[name].stdin.write(f"{fig} {k}\n")
+                workers[name].stdin.flush()
+                times[name][fig].append(json.loads(workers[name].stdout.readline()))
+    for w in workers.values():
+        w.stdin.close()
+        w.wait()
+    stages = ("detect", "connect", "optimize", "total")
+    print(f"before: {trees['before']}; after: {trees['after']}; medians of {repeats}")
+    print()
+    print("| figure | " + " | ".join(f"{s} s: before → after (ratio)" for s in stages) + " |")
+    print("|---|" + "---|" * len(stages))
+    for fig, (top, style, _) in enumerate(FIGURES):
+        cells = []
+        for s in stages:
+            a, b = (statistics.median(t[s] for t in times[name][fig]) for name in ("before", "after"))
+            cells.append(f"{a:.3f} → {b:.3f} ({b / a:.2f})")
+        print(f"| {top} ({style}) | " + " | ".join(cells) + " |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--baseline", type=Path, default=None,
+                    help="another checkout's src directory: time its in-process stages beside this one's")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.worker:
+        return _worker()
+    if args.baseline is not None:
+        return side_by_side(args.baseline, args.repeats)
     tmp = Path(tempfile.mkdtemp())
     print("| figure | detections | detect s | connect s | optimize s | in-process s (median) | command s (median) |")
     print("|---|---|---|---|---|---|---|")
