@@ -93,6 +93,10 @@ def test_trees_descend_as_one_sample_at_a_time_does():
     np.testing.assert_allclose(trees.decision_function(X), expected, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(trees.decision_function(X[7:9]), trees.decision_function(X)[7:9])
     assert trees.decision_function(X[:0]).shape == (0,)
+    many = np.tile(X, (30, 1))  # several chunks
+    np.testing.assert_array_equal(trees.decision_function(many), np.tile(trees.decision_function(X), 30))
+    with pytest.raises(IndexError, match="columns"):
+        trees.decision_function(X[:, :10])
 
 
 def test_polar_ink_equals_sampling_every_angle_of_every_circle(drawer):
@@ -117,6 +121,9 @@ def test_polar_ink_equals_sampling_every_angle_of_every_circle(drawer):
     ink = 1.0 - map_coordinates(gray.astype(np.float32), [y.ravel(), x.ravel()], order=1, mode="constant", cval=1.0)
     np.testing.assert_array_equal(polar_ink(gray, xy, one), ink.reshape(len(xy), len(RADII), SECTORS, -1).max(axis=-1))
     assert polar_ink(gray, xy[:0], one[:0]).shape == (0, len(RADII), SECTORS)
+    many = np.tile(xy, (100, 1))  # several chunks
+    np.testing.assert_array_equal(polar_ink(gray, many, np.tile(radius, 100)),
+                                  np.tile(polar_ink(gray, xy, radius), (100, 1, 1)))
 
 
 def test_recentre_scores_the_fine_grid_centre_once_with_the_same_result(drawer):

@@ -64,15 +64,28 @@ def polar_ink(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.ndarra
     times; the sectors pool the gray by a minimum before it is turned into ink
     (``1 - gray``, monotone, so the same values), on a third of the samples.
     """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    radius = np.broadcast_to(np.asarray(radius, float), (len(xy),))
+    gray = np.asarray(gray, np.float32)
+    out = np.empty((len(xy), len(RADII), SECTORS), np.float32)
+    for s in range(0, len(xy), POLAR_CHUNK):  # each point's samples are its own: the chunks change no value
+        out[s : s + POLAR_CHUNK] = _polar_chunk(gray, xy[s : s + POLAR_CHUNK], radius[s : s + POLAR_CHUNK])
+    return out
+
+
+POLAR_CHUNK = 256
+"""Candidates per chunk of :func:`polar_ink`: their coordinates and samples (about
+2 MB) stay in the processor's cache."""
+
+
+def _polar_chunk(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """:func:`polar_ink` of a few candidates (float32 ``gray``, float ``xy`` and ``radius``)."""
     from scipy.ndimage import map_coordinates
 
-    xy = np.asarray(xy, float).reshape(-1, 2)
     n = len(xy)
-    gray = np.asarray(gray, np.float32)
     theta = np.arange(ANGLES) * (2 * np.pi / ANGLES)
     radii = np.asarray(RADII)
     ring = radii != 0
-    radius = np.asarray(radius, float)
     coords = np.empty((2, n, int(ring.sum()), ANGLES))
     if n and np.all(radius == radius[0]):  # one radius (the second stage's figure radius): one ring of offsets
         rho = radii[ring][:, None] * radius[0]  # (R', 1)

@@ -53,6 +53,12 @@ COARSE_OFFSETS = grid(2, 0.5)  # (25, 2), in pin radii: up to one radius away
 FINE_OFFSETS = grid(1, 0.25)  # (9, 2)
 
 
+TREE_CHUNK = 65536
+"""Elements (samples x trees) per chunk of :meth:`Trees.decision_function`: its
+buffers (a few bytes each) then stay in a core's cache, a third faster on the
+second stage's thousands of positions than one chunk of all."""
+
+
 @dataclass(frozen=True)
 class Trees:
     """Boosted binary trees as flat arrays, padded to one node count.
@@ -90,10 +96,23 @@ class Trees:
         """Log-odds of the positive class, ``(n,)`` float64.
 
         All trees descend together on flat arrays in which a leaf is its own
-        child, so ``depth`` steps of a few gathers reach every leaf; the steps
-        gather into buffers allocated once (a step's arrays are samples x trees).
+        child, so ``depth`` steps of a few gathers reach every leaf. Samples go
+        through in chunks of :data:`TREE_CHUNK` elements (samples x trees) whose
+        buffers stay in the processor's cache: each sample's sum is its own, so the
+        chunks change no value.
         """
         X = np.asarray(X, np.float32)
+        n, n_trees = len(X), self.feature.shape[0]
+        if n and X.shape[1] <= self._max_feature:
+            raise IndexError(f"the trees read feature {self._max_feature}, X has {X.shape[1]} columns")
+        rows = max(1, TREE_CHUNK // n_trees)
+        out = np.empty(n)
+        for s in range(0, n, rows):
+            out[s : s + rows] = self._descend(X[s : s + rows])
+        return out
+
+    def _descend(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`decision_function` of one chunk of samples, into buffers allocated once."""
         n, (n_trees, m) = len(X), self.feature.shape
         feature, threshold, children = self._flat
         node = np.empty((n, n_trees), np.intp)  # flat node index
@@ -104,7 +123,7 @@ class Trees:
         x, thr = np.empty(node.shape, np.float32), np.empty(node.shape, np.float32)
         go_left = np.empty(node.shape, bool)
         for _ in range(self.depth):  # one step down every tree at once
-            np.take(feature, node, out=index, mode="clip")
+            np.take(feature, node, out=index, mode="clip")  # every index is in range (checked above)
             index += base
             np.take(flat_x, index, out=x, mode="clip")
             np.take(threshold, node, out=thr, mode="clip")
@@ -114,6 +133,12 @@ class Trees:
             np.take(children, node, out=nxt, mode="clip")
             node, nxt = nxt, node
         return self.baseline + self.value.ravel()[node].sum(axis=1, dtype=np.float64)
+
+    @cached_property
+    def _max_feature(self) -> int:
+        """The largest feature index any split reads (-1 for trees of leaves only)."""
+        split = ~self.leaf
+        return int(self.feature[split].max()) if split.any() else -1
 
     @cached_property
     def _flat(self):
