@@ -143,12 +143,12 @@ def score_level(gray: np.ndarray, scale: float, windows: dict[str, tuple[np.ndar
 
 def resample(level: Level, name: str, ys: np.ndarray, xs: np.ndarray, *, fill: float = -10.0) -> np.ndarray:
     """Bilinear samples of one level's score map at input-pixel points (broadcast)."""
-    from scipy.ndimage import map_coordinates
+    from mechrec.vision._bilinear import bilinear
 
     step_y = level.ys[1] - level.ys[0] if len(level.ys) > 1 else 1.0
     step_x = level.xs[1] - level.xs[0] if len(level.xs) > 1 else 1.0
     fy = (np.asarray(ys, float) - level.ys[0]) / step_y
     fx = (np.asarray(xs, float) - level.xs[0]) / step_x
     fy, fx = np.broadcast_arrays(fy, fx)
-    out = map_coordinates(level.scores[name], [fy.ravel(), fx.ravel()], order=1, mode="constant", cval=fill)
+    out = bilinear(level.scores[name], fy, fx, mode="constant", cval=fill)
     return out.reshape(fy.shape)

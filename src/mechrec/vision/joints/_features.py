@@ -22,7 +22,8 @@ invariantly, from the image itself around each candidate:
   pins of one figure share one size).
 
 Everything is computed from the working image and the candidates' positions and
-radii in one vectorised pass of :func:`scipy.ndimage.map_coordinates`.
+radii in one vectorised pass of bilinear interpolation (:func:`mechrec.vision._bilinear.bilinear`,
+the values of :func:`scipy.ndimage.map_coordinates`).
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ POLAR_CHUNK = 256
 
 def _polar_chunk(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """:func:`polar_ink` of a few candidates (float32 ``gray``, float ``xy`` and ``radius``)."""
-    from scipy.ndimage import map_coordinates
+    from mechrec.vision._bilinear import bilinear
 
     n = len(xy)
     theta = np.arange(ANGLES) * (2 * np.pi / ANGLES)
@@ -97,12 +98,12 @@ def _polar_chunk(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray) -> np.nda
         coords[0] += xy[:, 1, None, None]
         np.multiply(rho, np.cos(theta), out=coords[1])
         coords[1] += xy[:, 0, None, None]
-    samples = map_coordinates(gray, coords.reshape(2, -1), order=1, mode="constant", cval=1.0)
+    samples = bilinear(gray, coords[0], coords[1], mode="constant", cval=1.0)
     samples = samples.reshape(n, coords.shape[2], SECTORS, ANGLES // SECTORS)
     lightest = samples[..., 0].copy()
     for k in range(1, ANGLES // SECTORS):
         np.minimum(lightest, samples[..., k], out=lightest)
-    centre = map_coordinates(gray, [xy[:, 1], xy[:, 0]], order=1, mode="constant", cval=1.0)
+    centre = bilinear(gray, xy[:, 1], xy[:, 0], mode="constant", cval=1.0)
     out = np.empty((n, len(RADII), SECTORS), np.float32)
     out[:, ring] = 1.0 - lightest
     out[:, ~ring] = (1.0 - centre)[:, None, None]

@@ -222,7 +222,9 @@ PIN_COVERAGE = 0.75
 def _coverage(gray: np.ndarray, pts: np.ndarray, scale: float, step: float = 0.5, angles: int = 48):
     """Radii ``(m,)`` up to ``3 * scale`` and, per point and radius, the share of
     ``angles`` directions that find ink (gray below one half) within half a pixel, ``(n, m)``."""
-    from scipy.ndimage import map_coordinates, maximum_filter1d
+    from scipy.ndimage import maximum_filter1d
+
+    from mechrec.vision._bilinear import bilinear
 
     pts = np.asarray(pts, float).reshape(-1, 2)
     rho = np.arange(0.0, 3.0 * scale + step, step)
@@ -230,7 +232,7 @@ def _coverage(gray: np.ndarray, pts: np.ndarray, scale: float, step: float = 0.5
     x = pts[:, 0, None, None] + rho * np.cos(theta)[:, None]  # (n, angles, rho)
     y = pts[:, 1, None, None] + rho * np.sin(theta)[:, None]
     gray = np.asarray(gray, np.float32)
-    ink = map_coordinates(gray, [y.ravel(), x.ravel()], order=1, mode="constant", cval=1.0).reshape(x.shape) < 0.5
+    ink = bilinear(gray, y, x, mode="constant", cval=1.0).reshape(x.shape) < 0.5
     near = maximum_filter1d(ink.astype(np.uint8), max(1, round(1.0 / step)) | 1, axis=2)
     return rho, near.mean(axis=1)
 

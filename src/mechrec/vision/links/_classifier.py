@@ -75,12 +75,12 @@ def _sample_many(ink: np.ndarray, lines: list[np.ndarray]) -> list[np.ndarray]:
     """Values of ``ink`` (bilinear) at each of ``lines`` (each ``(k, 2)`` points x, y), one
     interpolation call for all: the same values as one call per line, without the
     call's overhead for each of a figure's hundreds of segments."""
-    from scipy import ndimage as ndi
+    from mechrec.vision._bilinear import bilinear
 
     if not lines:
         return []
     pts = np.concatenate(lines)
-    vals = ndi.map_coordinates(ink, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
+    vals = bilinear(ink, pts[:, 1], pts[:, 0], mode="nearest")
     return np.split(vals, np.cumsum([len(line) for line in lines])[:-1])
 
 

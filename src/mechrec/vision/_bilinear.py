@@ -1,0 +1,68 @@
+"""Bilinear samples of an image at many points: ``map_coordinates(order=1)``, faster.
+
+The second detection stage samples the working image at millions of points per
+figure (polar profiles, pin coverage). :func:`bilinear` gives exactly the values of
+:func:`scipy.ndimage.map_coordinates` with ``order=1``: points whose four neighbours
+lie inside the image are interpolated here with scipy's arithmetic (in float64, the
+weights ``1 - t`` and ``t`` of ``t = c - floor(c)``, the four corners summed from 0 in
+scipy's order, the sum cast to the image's type), in chunks whose arrays stay in the
+processor's cache; the others (on or beyond the last row or column, or NaN) are left
+to ``map_coordinates`` itself, so the boundary mode is scipy's. About twice as fast as
+one ``map_coordinates`` call on a million points; a test pins the equality.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CHUNK = 32768
+"""Points per chunk (their float64 temporaries, a few hundred kB, stay in cache)."""
+
+
+def bilinear(image: np.ndarray, ys: np.ndarray, xs: np.ndarray, *, mode: str = "constant",
+             cval: float = 0.0) -> np.ndarray:
+    """``map_coordinates(image, [ys, xs], order=1, mode=mode, cval=cval)``, the same values.
+
+    Parameters
+    ----------
+    image : (H, W) float ndarray
+    ys, xs : (n,) float ndarray
+        Row and column coordinates (any shape; flattened).
+    mode, cval
+        As :func:`scipy.ndimage.map_coordinates`; they decide only the points near or
+        beyond the border, which scipy samples.
+
+    Returns
+    -------
+    (n,) ndarray of the image's dtype
+    """
+    from scipy.ndimage import map_coordinates
+
+    image = np.ascontiguousarray(image)
+    ys = np.asarray(ys, float).ravel()
+    xs = np.asarray(xs, float).ravel()
+    if not np.issubdtype(image.dtype, np.floating):  # scipy rounds into integer types: its own business
+        return map_coordinates(image, [ys, xs], order=1, mode=mode, cval=cval)
+    h, w = image.shape
+    out = np.empty(len(ys), image.dtype)
+    flat = image.ravel()
+    for s in range(0, len(ys), CHUNK):
+        y, x = ys[s : s + CHUNK], xs[s : s + CHUNK]
+        fy, fx = np.floor(y), np.floor(x)
+        inside = (fy >= 0) & (fy <= h - 2) & (fx >= 0) & (fx <= w - 2)  # False for NaN too
+        with np.errstate(invalid="ignore"):  # inf - inf at points left to scipy
+            ty, tx = y - fy, x - fx
+        # fmax/fmin take NaN to the bound: every index is valid, the edge points are resampled below
+        corner = (np.fmin(np.fmax(fy, 0.0), max(h - 2, 0)).astype(np.intp) * w
+                  + np.fmin(np.fmax(fx, 0.0), max(w - 2, 0)).astype(np.intp))
+        wy0, wx0 = 1.0 - ty, 1.0 - tx
+        total = 0.0 + (np.take(flat, corner, mode="clip").astype(float) * wy0) * wx0
+        total += (np.take(flat, corner + 1, mode="clip").astype(float) * wy0) * tx
+        total += (np.take(flat, corner + w, mode="clip").astype(float) * ty) * wx0
+        total += (np.take(flat, corner + w + 1, mode="clip").astype(float) * ty) * tx
+        part = out[s : s + CHUNK]
+        part[:] = total
+        edge = ~inside
+        if edge.any():
+            part[edge] = map_coordinates(image, [y[edge], x[edge]], order=1, mode=mode, cval=cval)
+    return out
