@@ -54,9 +54,9 @@ FINE_OFFSETS = grid(1, 0.25)  # (9, 2)
 
 
 TREE_CHUNK = 65536
-"""Elements (samples x trees) per chunk of :meth:`Trees.decision_function`: its
-buffers (a few bytes each) then stay in a core's cache, a third faster on the
-second stage's thousands of positions than one chunk of all."""
+"""Elements (samples x trees) per chunk of :meth:`Trees.decision_function` (default
+65536): its six buffers (a few MB in all) then stay in the processor's cache, a
+third faster on the second stage's thousands of positions than one chunk of all."""
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ class Trees:
         n, n_trees = len(X), self.feature.shape[0]
         if n and X.shape[1] <= self._max_feature:
             raise IndexError(f"the trees read feature {self._max_feature}, X has {X.shape[1]} columns")
-        rows = max(1, TREE_CHUNK // n_trees)
+        rows = max(1, TREE_CHUNK // max(n_trees, 1))
         out = np.empty(n)
         for s in range(0, n, rows):
             out[s : s + rows] = self._descend(X[s : s + rows])

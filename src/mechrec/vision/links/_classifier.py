@@ -66,11 +66,6 @@ def _segment(a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
     return a + t[:, None] * (b - a)
 
 
-def _sample(ink: np.ndarray, a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
-    """Values of ``ink`` at ``k`` points from ``a`` to ``b`` (bilinear), shape (k,)."""
-    return _sample_many(ink, [_segment(a, b, k)])[0]
-
-
 def _sample_many(ink: np.ndarray, lines: list[np.ndarray]) -> list[np.ndarray]:
     """Values of ``ink`` (bilinear) at each of ``lines`` (each ``(k, 2)`` points x, y), one
     interpolation call for all: the same values as one call per line, without the
