@@ -151,10 +151,27 @@ def test_genome_scores_are_the_log_likelihood_of_the_detections_in_the_groups_to
         expected.append(by_hand(set(used), edges))
         genomes.append(encode(used, edges, n))
     np.testing.assert_allclose(genome_scores(np.array(genomes), q, conn, mark_weight=0.0), expected, atol=1e-9)
-    np.testing.assert_allclose(likelihood_scores(cands, q, conn, body_cost=0.0, mark_weight=0.0), expected, atol=1e-9)
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, body_cost=0.0, mark_weight=0.0, frame_weight=0.0),
+                               expected, atol=1e-9)
     bodies = np.array([len(c.mechanism.bodies) for c in cands])
-    np.testing.assert_allclose(likelihood_scores(cands, q, conn, mark_weight=0.0),
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, mark_weight=0.0, frame_weight=0.0),
                                np.array(expected) - BODY_COST * bodies, atol=1e-9)
+
+    def frame_by_hand(c):  # pairs of the candidate's ground joints that are no edge: likely ones explained
+        used = [int(d) for d in c.detection_indices]
+        on = [d for d, g in zip(used, c.mechanism.ground_mask(), strict=True) if g]
+        edges = {tuple(sorted((used[a], used[b]))) for a, b in c.edges}
+        qc = [min(x, JOINT_CAP) for x in q]
+        total = 0.0
+        for a, i in enumerate(sorted(on)):
+            for k in sorted(on)[a + 1:]:
+                p = min(max(conn[i, k] * sqrt(qc[i] * qc[k]), 1e-3), 1 - 1e-3)
+                total += max(0.0, log(p / (1 - p))) if (i, k) not in edges else 0.0
+        return total
+
+    frames = [frame_by_hand(c) for c in cands]
+    np.testing.assert_allclose(likelihood_scores(cands, q, conn, mark_weight=0.0),
+                               np.array(expected) - BODY_COST * bodies + frames, atol=1e-9)
 
     def marks_by_hand(used, edges):  # each left-out detection of the touched groups: its best edge
         live = [i for i in range(n) if groups[i] in {groups[u] for u in used}]
@@ -287,3 +304,30 @@ def test_hypothesis_scores_of_bare_genomes_are_the_candidates_likelihood_scores(
                                                      for a, b in c.edges], n) for c in cands])
     np.testing.assert_allclose(hypothesis_scores(genomes, q, conn, ground, ground=flags),
                                likelihood_scores(cands, q, conn, ground), atol=1e-9)
+
+
+def test_a_frame_drawn_between_the_pivots_is_evidence_for_the_frame_not_for_a_fourth_body():
+    """A four-bar whose frame is drawn as a bar between its pivots 0 and 3: the strong 0-3 pair is the
+    frame's, so the four-bar outranks the floating four-body loop that reads the frame bar as a link."""
+    from mechrec.recognition._ranking import hypothesis_scores
+
+    q = np.full(4, 0.8)
+    conn = np.full((4, 4), 0.01)
+    for i, j in [(0, 1), (1, 2), (2, 3), (0, 3)]:
+        conn[i, j] = conn[j, i] = 0.99
+    truth, loop = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3]), _cand([(0, 1), (1, 2), (2, 3), (0, 3)], [0, 1, 2, 3])
+    assert list(truth.mechanism.ground_mask()) == [True, False, False, True]
+    assert not loop.mechanism.ground_mask().any()
+    with_frame = likelihood_scores([truth, loop], q, conn)
+    without = likelihood_scores([truth, loop], q, conn, frame_weight=0.0)
+    assert without[1] > without[0]  # the frame bar, read as a body, wins without the frame term
+    assert with_frame[0] > with_frame[1]
+    # a frame drawn only as symbols (an unlikely 0-3 pair) costs the four-bar nothing
+    conn[0, 3] = conn[3, 0] = 0.01
+    np.testing.assert_allclose(likelihood_scores([truth], q, conn),
+                               likelihood_scores([truth], q, conn, frame_weight=0.0))
+    # bare genomes score alike
+    from mechrec.model import encode
+
+    genomes = np.array([encode([0, 1, 2, 3], [(0, 1), (1, 2), (2, 3)], 4)])
+    np.testing.assert_allclose(hypothesis_scores(genomes, q, conn), likelihood_scores([truth], q, conn))

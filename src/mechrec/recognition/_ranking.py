@@ -25,7 +25,12 @@ the geometric mean of its joints' probabilities, since the connection classifier
   nothing;
 * marks on a body (:func:`mark_scores`): a detection left out whose pairs with both
   ends of an edge are likely is a coupler point or label of that body, and explains
-  those pairs.
+  those pairs;
+* a frame drawn between the pivots (:func:`frame_scores`): two ground joints of a
+  hypothesis lie on one rigid body, the frame, so a likely pair between them is
+  evidence for it, not against it (the frame is never an edge, and is often drawn
+  as a bar or a triangle between its pivots); a pair unlikely to be drawn costs
+  nothing, since many drawings show the frame only as symbols at each pivot.
 
 Candidates in which some body cannot move (:func:`mechrec.model.instantaneous_analysis`)
 or with two bodies drawn on top of each other (within ``OVERLAP_DEGREES`` at a shared
@@ -45,6 +50,7 @@ BODY_COST = 0.5
 GROUP_THRESHOLD = 0.2
 OVERLAP_DEGREES = 3.0
 MARK_WEIGHT = 1.0
+FRAME_WEIGHT = 1.0
 
 
 def _logit(p):
@@ -69,7 +75,8 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
                       ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
-                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT) -> np.ndarray:
+                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT,
+                      frame_weight: float = FRAME_WEIGHT) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
@@ -79,7 +86,8 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ±ground_clip)``
     for each of the candidate's ground joints and subtracts it for each of its moving
     joints (tempered: the detector's log-odds are over-confident on kinds of drawing
-    it was not trained on).
+    it was not trained on). ``frame_weight`` times :func:`frame_scores` credits the
+    pairs of ground joints a drawn frame joins.
     """
     from mechrec.model import encode, genome_length
 
@@ -91,8 +99,43 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     for k, cand in enumerate(candidates):
         on_frame[k, list(cand.detection_indices)] = cand.mechanism.ground_mask()
     out = genome_scores(genomes, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    if frame_weight:
+        out = out + frame_weight * frame_scores(genomes, on_frame, joint_probability, connection_strength)
     return out + _prior_and_ground(np.array([len(c.mechanism.bodies) for c in candidates], float), genomes[:, :n],
                                    on_frame, ground_strength, ground_weight, ground_clip, body_cost)
+
+
+def frame_scores(genomes, on_frame, joint_probability, connection_strength) -> np.ndarray:
+    """Evidence of the pairs of ground joints that the frame joins, (K,).
+
+    Every pair of a hypothesis' ground joints (``on_frame`` (K, N)) that is not one
+    of its edges lies on the frame, so its discounted pair probability ``pt`` (as in
+    :func:`genome_scores`) is explained as an edge is: the hypothesis gains
+    ``max(0, logit(pt))``. Only likely pairs count (a frame bar drawn between the
+    pivots), since a frame drawn as separate symbols leaves its pairs unlikely and
+    says nothing against the hypothesis.
+    """
+    from mechrec.model import edge_pairs
+
+    g = np.atleast_2d(np.asarray(genomes, bool))
+    fr = np.atleast_2d(np.asarray(on_frame, bool))
+    n = fr.shape[1]
+    if n < 2 or not len(g):
+        return np.zeros(len(g))
+    rows, cols = edge_pairs(n)
+    gain = np.maximum(_logit(_pair_probability(joint_probability, connection_strength)), 0.0)
+    both = fr[:, rows] & fr[:, cols] & ~g[:, n:]
+    return both.astype(float) @ gain
+
+
+def _pair_probability(joint_probability, connection_strength) -> np.ndarray:
+    """``p_ik sqrt(q_i q_k)`` of every pair in :func:`mechrec.model.edge_pairs` order, (E,),
+    with ``q`` capped at :data:`JOINT_CAP`."""
+    from mechrec.model import edge_pairs
+
+    q = np.clip(np.asarray(joint_probability, float), 0.0, JOINT_CAP)
+    rows, cols = edge_pairs(len(q))
+    return np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
 
 
 def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float, clip: float, body_cost: float):
@@ -107,7 +150,8 @@ def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float
 
 def hypothesis_scores(genomes, joint_probability, connection_strength, ground_strength=None, *, ground=None,
                       ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
-                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT) -> np.ndarray:
+                      body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT,
+                      frame_weight: float = FRAME_WEIGHT) -> np.ndarray:
     """:func:`likelihood_scores` of bare canonical genomes, (K,): the final ranking's score.
 
     The bodies are the maximal cliques of each genome's edges and its ground joints
@@ -125,6 +169,8 @@ def hypothesis_scores(genomes, joint_probability, connection_strength, ground_st
     flagged = np.zeros(n, bool) if ground is None else np.asarray(ground, bool)
     on_frame = active & (bodies.counts > 0) & ((bodies.counts == 1) | flagged[None, :])
     out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    if frame_weight:
+        out = out + frame_weight * frame_scores(g, on_frame, joint_probability, connection_strength)
     return out + _prior_and_ground(bodies.n_bodies, active, on_frame, ground_strength, ground_weight, ground_clip,
                                    body_cost)
 
@@ -152,7 +198,7 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     if not n:
         return np.zeros(len(g))
     rows, cols = edge_pairs(n)
-    pt = np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
+    pt = _pair_probability(joint_probability, connection_strength)
     comp = detection_groups(connection_strength) if groups is None else np.asarray(groups, int)
     touched = (g[:, :n].astype(float) @ (comp[:, None] == np.arange(comp.max() + 1)[None, :])) > 0
     live = touched[:, comp]  # (K, N): the detections of the groups each genome touches
