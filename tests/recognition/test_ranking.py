@@ -45,10 +45,10 @@ def test_ground_evidence_prefers_the_hypothesis_whose_pivots_carry_ground_symbol
     b = _cand([(1, 0), (0, 3), (3, 2)], [0, 1, 2, 3])  # pivots 1 and 2
     assert set(a.mechanism.ground) == {0, 3} and set(b.mechanism.ground) == {1, 2}
     g = np.array([5.0, -5.0, -5.0, 5.0, 0, 0, 0])
-    sa, sb = likelihood_scores([a, b], q, conn)
+    sa, sb = likelihood_scores([a, b], q, conn, level_weight=0)
     assert np.isclose(sa, sb)  # the connections alone cannot tell them apart
-    ga, gb = likelihood_scores([a, b], q, conn, g)
-    assert ga - gb == 2 * 0.5 * 4.0 * 4  # four joints, each +-0.5 * clip(5, 4)
+    ga, gb = likelihood_scores([a, b], q, conn, g, level_weight=0)
+    assert np.isclose(ga - gb, 2 * 0.5 * (4.0 + 1.0) * 2)  # each joint +-0.5 * clip(g, -1, 4)
     assert rerank([b, a], q, conn, g)[0].mechanism.ground == a.mechanism.ground
 
 
@@ -251,9 +251,12 @@ def test_a_coupler_point_on_the_coupler_is_a_mark_on_that_body_not_the_joint_of_
     four_bar = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])
     six_bar = _cand([(0, 1), (1, 2), (2, 3), (4, 5), (2, 5)], [0, 1, 2, 3, 4, 5])
     assert kutzbach(six_bar.mechanism) == 1 and not instantaneous_analysis(six_bar.mechanism).immobile_bodies
-    plain = likelihood_scores([four_bar, six_bar], q, conn, ground, mark_weight=0.0)
+    # with the ground evidence as strong against as for (no floor), only the marks tell them apart
+    plain = likelihood_scores([four_bar, six_bar], q, conn, ground, mark_weight=0.0, ground_floor=-4.0)
     assert plain[1] > plain[0]  # without marks the dyad wins
     assert MARK_WEIGHT > 0
+    marked = likelihood_scores([four_bar, six_bar], q, conn, ground, ground_floor=-4.0)
+    assert marked[0] > marked[1]
     ranked = rerank([six_bar, four_bar], q, conn, ground)
     assert [c.detection_indices for c in ranked] == [(0, 1, 2, 3), (0, 1, 2, 3, 4, 5)]
     # the mark is 4 on the coupler 1-2, with the logits of its two discounted pairs; 5 is too doubtful
@@ -331,3 +334,17 @@ def test_a_frame_drawn_between_the_pivots_is_evidence_for_the_frame_not_for_a_fo
 
     genomes = np.array([encode([0, 1, 2, 3], [(0, 1), (1, 2), (2, 3)], 4)])
     np.testing.assert_allclose(hypothesis_scores(genomes, q, conn), likelihood_scores([truth], q, conn))
+
+
+def test_a_missing_ground_symbol_is_weak_evidence_and_a_drawn_one_strong():
+    from mechrec.recognition._ranking import GROUND_FLOOR
+
+    q, conn = _evidence()
+    a = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])  # pivots 0 and 3
+    faint = np.array([-1.0, 0, 0, 0, 0, 0, 0])
+    absent = np.array([-9.0, 0, 0, 0, 0, 0, 0])
+    drawn = np.array([9.0, 0, 0, 0, 0, 0, 0])
+    s_faint, s_absent, s_drawn = (likelihood_scores([a], q, conn, g)[0] for g in (faint, absent, drawn))
+    assert GROUND_FLOOR == -1.0
+    assert np.isclose(s_absent, s_faint)  # no symbol at pivot 0: no worse than a doubtful one
+    assert np.isclose(s_drawn - s_faint, 0.5 * (4.0 - GROUND_FLOOR))  # a drawn symbol counts up to the clip

@@ -42,6 +42,7 @@ from mechrec.model import (
     kutzbach,
     scaled_d_min,
 )
+from mechrec.recognition._frame import with_drawn_frames
 from mechrec.recognition._ranking import rerank
 from mechrec.vision.links._classifier import DETECTION_FLOOR, MAX_JOINTS, MIN_JOINTS, MIN_PROBABILITY, select_detections
 
@@ -207,7 +208,7 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
                              archive_scorer=scorer if settings.archive else None, archive_size=settings.archive,
                              climb_scorer=full_scorer if settings.climb else None, climb_starts=settings.climb,
                              rng=rng)
-    cands = [_with_ground(c, prep.ground) for c in cands]
+    cands = with_drawn_frames(_with_ground(c, prep.ground) for c in cands)
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,
                   limit=settings.top, groups=groups)
 

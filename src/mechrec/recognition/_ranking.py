@@ -51,6 +51,8 @@ GROUP_THRESHOLD = 0.2
 OVERLAP_DEGREES = 3.0
 MARK_WEIGHT = 1.0
 FRAME_WEIGHT = 1.0
+LEVEL_WEIGHT = 2.0
+GROUND_FLOOR = -1.0
 
 
 def _logit(p):
@@ -74,20 +76,25 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
 
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
-                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
+                      ground_weight: float = 0.5, ground_clip: float = 4.0, ground_floor: float = GROUND_FLOOR,
+                      groups=None,
                       body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT,
-                      frame_weight: float = FRAME_WEIGHT) -> np.ndarray:
+                      frame_weight: float = FRAME_WEIGHT, level_weight: float = LEVEL_WEIGHT) -> np.ndarray:
     """Score of each candidate (higher is better), (K,) float array.
 
     ``joint_probability`` (N,) and ``connection_strength`` (N, N) are read as
     probabilities in [0, 1] (the pipeline calibrates the SVM decision values);
     :func:`genome_scores` of the candidates' genomes, minus ``body_cost`` for each of
     the candidate's moving bodies (:data:`BODY_COST`). ``ground_strength`` (N,), the
-    ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ±ground_clip)``
-    for each of the candidate's ground joints and subtracts it for each of its moving
-    joints (tempered: the detector's log-odds are over-confident on kinds of drawing
-    it was not trained on). ``frame_weight`` times :func:`frame_scores` credits the
-    pairs of ground joints a drawn frame joins.
+    ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ground_floor,
+    ground_clip)`` for each of the candidate's ground joints and subtracts it for each
+    of its moving joints (tempered: the detector's log-odds are over-confident on kinds
+    of drawing it was not trained on; floored at :data:`GROUND_FLOOR`, since most
+    figures draw no symbol at some or all of their pivots, so the absence of one is
+    weak evidence). ``frame_weight`` times :func:`frame_scores` credits the
+    pairs of ground joints a drawn frame joins, and ``level_weight`` times
+    :func:`drawn_frame_tilt` is charged to a hypothesis that reads one of the drawn
+    bodies as the frame (:mod:`mechrec.recognition._frame`).
     """
     from mechrec.model import encode, genome_length
 
@@ -98,34 +105,71 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     on_frame = np.zeros((len(candidates), n), bool)
     for k, cand in enumerate(candidates):
         on_frame[k, list(cand.detection_indices)] = cand.mechanism.ground_mask()
-    out = genome_scores(genomes, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    frame = frame_pairs(genomes, on_frame, joint_probability, connection_strength) if frame_weight else None
+    out = genome_scores(genomes, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight,
+                        frame=frame)
     if frame_weight:
         out = out + frame_weight * frame_scores(genomes, on_frame, joint_probability, connection_strength)
+    if level_weight and frame is not None:
+        out = out - level_weight * drawn_frame_tilt(candidates, frame, n)
     return out + _prior_and_ground(np.array([len(c.mechanism.bodies) for c in candidates], float), genomes[:, :n],
-                                   on_frame, ground_strength, ground_weight, ground_clip, body_cost)
+                                   on_frame, ground_strength, ground_weight, (ground_floor, ground_clip), body_cost)
 
 
-def frame_scores(genomes, on_frame, joint_probability, connection_strength) -> np.ndarray:
-    """Evidence of the pairs of ground joints that the frame joins, (K,).
+def frame_pairs(genomes, on_frame, joint_probability, connection_strength) -> np.ndarray:
+    """The pairs each hypothesis explains as its drawn frame, (K, E) bool in
+    :func:`mechrec.model.edge_pairs` order.
 
     Every pair of a hypothesis' ground joints (``on_frame`` (K, N)) that is not one
-    of its edges lies on the frame, so its discounted pair probability ``pt`` (as in
-    :func:`genome_scores`) is explained as an edge is: the hypothesis gains
-    ``max(0, logit(pt))``. Only likely pairs count (a frame bar drawn between the
-    pivots), since a frame drawn as separate symbols leaves its pairs unlikely and
-    says nothing against the hypothesis.
+    of its edges lies on the frame; it counts as drawn when its discounted pair
+    probability ``pt`` (as in :func:`genome_scores`) is more likely than not (a frame
+    bar or plate between the pivots). A frame drawn as separate symbols leaves its
+    pairs unlikely, and says nothing against the hypothesis.
     """
     from mechrec.model import edge_pairs
 
     g = np.atleast_2d(np.asarray(genomes, bool))
     fr = np.atleast_2d(np.asarray(on_frame, bool))
     n = fr.shape[1]
-    if n < 2 or not len(g):
-        return np.zeros(len(g))
     rows, cols = edge_pairs(n)
-    gain = np.maximum(_logit(_pair_probability(joint_probability, connection_strength)), 0.0)
-    both = fr[:, rows] & fr[:, cols] & ~g[:, n:]
-    return both.astype(float) @ gain
+    likely = _logit(_pair_probability(joint_probability, connection_strength)) > 0
+    return fr[:, rows] & fr[:, cols] & ~g[:, n:] & likely[None, :]
+
+
+def frame_scores(genomes, on_frame, joint_probability, connection_strength) -> np.ndarray:
+    """Evidence of the pairs of ground joints that the frame joins, (K,): the logit of
+    each pair of :func:`frame_pairs`, as if it were an edge."""
+    pairs = frame_pairs(genomes, on_frame, joint_probability, connection_strength)
+    if not pairs.shape[1]:
+        return np.zeros(len(pairs))
+    return pairs.astype(float) @ _logit(_pair_probability(joint_probability, connection_strength))
+
+
+def drawn_frame_tilt(candidates, frame, n: int) -> np.ndarray:
+    """How far from level the drawn frame of each candidate lies, (K,) in [0, 1].
+
+    The joints of a candidate's drawn frame pairs (``frame`` (K, E), :func:`frame_pairs`)
+    of ``n`` detections lie on one line or plate; the sine of the angle between the horizontal and their
+    principal direction, 0 for a candidate with no drawn frame. Figures draw the
+    frame level: of the 50 four-bars of ``data/real``, the frame is the most nearly
+    horizontal of the loop's four pairs in 39 (``docs/recognition/ranking.md``), while
+    the ground-pivot detector cannot tell a frame bar from a link where no symbol is
+    drawn.
+    """
+    from mechrec.model import edge_pairs
+
+    frame = np.atleast_2d(np.asarray(frame, bool))
+    out = np.zeros(len(candidates))
+    for k, cand in enumerate(candidates):
+        if not frame[k].any():
+            continue
+        rows, cols = edge_pairs(n)
+        det = np.unique(np.r_[rows[frame[k]], cols[frame[k]]])
+        local = [cand.detection_indices.index(d) for d in det]
+        xy = np.asarray(cand.mechanism.positions, float)[local]
+        _, _, vt = np.linalg.svd(xy - xy.mean(axis=0), full_matrices=False)
+        out[k] = abs(float(vt[0, 1]))
+    return out
 
 
 def _pair_probability(joint_probability, connection_strength) -> np.ndarray:
@@ -138,18 +182,20 @@ def _pair_probability(joint_probability, connection_strength) -> np.ndarray:
     return np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
 
 
-def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float, clip: float, body_cost: float):
+def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float, clip: tuple[float, float],
+                      body_cost: float):
     """The body prior and the tempered ground term of each hypothesis, (K,): ``-body_cost``
-    a moving body, ``weight * clip(g, ±clip)`` a ground joint and minus that a moving one."""
+    a moving body, ``weight * clip(g, *clip)`` a ground joint and minus that a moving one."""
     out = -body_cost * np.asarray(n_bodies, float)
     if ground_strength is not None:
-        lg = weight * np.clip(np.asarray(ground_strength, float), -clip, clip)
+        lg = weight * np.clip(np.asarray(ground_strength, float), *clip)
         out = out + np.sum(np.where(on_frame, lg, -lg) * active, axis=1)
     return out
 
 
 def hypothesis_scores(genomes, joint_probability, connection_strength, ground_strength=None, *, ground=None,
-                      ground_weight: float = 0.5, ground_clip: float = 4.0, groups=None,
+                      ground_weight: float = 0.5, ground_clip: float = 4.0, ground_floor: float = GROUND_FLOOR,
+                      groups=None,
                       body_cost: float = BODY_COST, mark_weight: float = MARK_WEIGHT,
                       frame_weight: float = FRAME_WEIGHT) -> np.ndarray:
     """:func:`likelihood_scores` of bare canonical genomes, (K,): the final ranking's score.
@@ -168,15 +214,18 @@ def hypothesis_scores(genomes, joint_probability, connection_strength, ground_st
     bodies = edge_bodies(edges, n)
     flagged = np.zeros(n, bool) if ground is None else np.asarray(ground, bool)
     on_frame = active & (bodies.counts > 0) & ((bodies.counts == 1) | flagged[None, :])
-    out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight)
+    frame = frame_pairs(g, on_frame, joint_probability, connection_strength) if frame_weight else None
+    out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight,
+                        frame=frame)
     if frame_weight:
         out = out + frame_weight * frame_scores(g, on_frame, joint_probability, connection_strength)
-    return out + _prior_and_ground(bodies.n_bodies, active, on_frame, ground_strength, ground_weight, ground_clip,
+    return out + _prior_and_ground(bodies.n_bodies, active, on_frame, ground_strength, ground_weight,
+                                   (ground_floor, ground_clip),
                                    body_cost)
 
 
 def genome_scores(genomes, joint_probability, connection_strength, *, groups=None,
-                  mark_weight: float = MARK_WEIGHT) -> np.ndarray:
+                  mark_weight: float = MARK_WEIGHT, frame=None) -> np.ndarray:
     """Log-likelihood of the detections under each hypothesis, without the ground term, (K,).
 
     A genome's first N bits are its active detections, the rest its edges in
@@ -185,7 +234,9 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     :func:`detection_groups`) is every joint false and every pair apart; each
     active joint adds its logit, each edge its discounted pair's, and each detection
     read as a mark on one of the genome's bodies ``mark_weight`` times the logits of
-    its two pairs with that body (:func:`mark_scores`, :data:`MARK_WEIGHT`). Joint
+    its two pairs with that body (:func:`mark_scores`, :data:`MARK_WEIGHT`); the
+    pairs of ``frame`` (K, E) bool, a drawn frame's (:func:`frame_pairs`), hold marks
+    as edges do (a label or symbol on the frame bar). Joint
     probabilities are capped at :data:`JOINT_CAP`. Vectorised over
     genomes, so every feasible hypothesis the optimizer evaluated can be scored
     (``RecognitionSettings.archive``).
@@ -205,7 +256,8 @@ def genome_scores(genomes, joint_probability, connection_strength, *, groups=Non
     base = live @ np.log1p(-np.clip(q, _EPS, 1 - _EPS)) + (live[:, rows] & live[:, cols]) @ np.log1p(-pt)
     out = base + g[:, :n] @ _logit(q) + g[:, n:] @ _logit(pt)
     if mark_weight:
-        out += mark_weight * mark_scores(g, pt, n, live)
+        bodies = g if frame is None else np.concatenate([g[:, :n], g[:, n:] | frame], axis=1)
+        out += mark_weight * mark_scores(bodies, pt, n, live)
     return out
 
 
