@@ -20,6 +20,9 @@
 4. **Ground flags**: a candidate's joint is flagged ground when the ground-pivot
    detector is confident (``ground_strength >= ground_threshold``); every other
    joint follows the graph rule of design.md (a joint on exactly one body is ground).
+   A candidate with no ground joint at all (a frame drawn as a bar, read as one more
+   body) is replaced by its readings with each of its bodies as the frame
+   (:mod:`mechrec.recognition._frame`).
    The ranking weighs every candidate's ground joints against the detector's ground
    strengths, and charges a small prior cost for each moving body
    (:func:`mechrec.recognition._ranking.likelihood_scores`).

@@ -15,8 +15,9 @@ detection is a joint, capped at ``JOINT_CAP``. An edge's evidence is discounted 
 the geometric mean of its joints' probabilities, since the connection classifier's
 ``p`` assumes both are joints. Terms beside the likelihood:
 
-* a tempered ground term, half the ground-pivot log-odds (clipped to ±4) for each
-  ground joint of the hypothesis, minus it for each moving joint;
+* a tempered ground term, half the ground-pivot log-odds (clipped to [−1, 4]:
+  :data:`GROUND_FLOOR`) for each ground joint of the hypothesis, minus it for each
+  moving joint;
 * a prior of ``BODY_COST`` for each moving body (of two hypotheses the evidence
   scores alike, the simpler one), in :func:`likelihood_scores` and
   :func:`hypothesis_scores` but not the archive's :func:`genome_scores`;
@@ -30,7 +31,9 @@ the geometric mean of its joints' probabilities, since the connection classifier
   hypothesis lie on one rigid body, the frame, so a likely pair between them is
   evidence for it, not against it (the frame is never an edge, and is often drawn
   as a bar or a triangle between its pivots); a pair unlikely to be drawn costs
-  nothing, since many drawings show the frame only as symbols at each pivot.
+  nothing, since many drawings show the frame only as symbols at each pivot. A
+  drawn frame holds marks as a body does, and its tilt from the horizontal is
+  charged (:func:`drawn_frame_tilt`, :data:`LEVEL_WEIGHT`): figures draw the frame level.
 
 Candidates in which some body cannot move (:func:`mechrec.model.instantaneous_analysis`)
 or with two bodies drawn on top of each other (within ``OVERLAP_DEGREES`` at a shared
