@@ -20,6 +20,9 @@
 4. **Ground flags**: a candidate's joint is flagged ground when the ground-pivot
    detector is confident (``ground_strength >= ground_threshold``); every other
    joint follows the graph rule of design.md (a joint on exactly one body is ground).
+   A candidate with no ground joint at all (a frame drawn as a bar, read as one more
+   body) is replaced by its readings with each of its bodies as the frame
+   (:mod:`mechrec.recognition._frame`).
    The ranking weighs every candidate's ground joints against the detector's ground
    strengths, and charges a small prior cost for each moving body
    (:func:`mechrec.recognition._ranking.likelihood_scores`).
@@ -42,6 +45,7 @@ from mechrec.model import (
     kutzbach,
     scaled_d_min,
 )
+from mechrec.recognition._frame import with_drawn_frames
 from mechrec.recognition._ranking import rerank
 from mechrec.vision.links._classifier import DETECTION_FLOOR, MAX_JOINTS, MIN_JOINTS, MIN_PROBABILITY, select_detections
 
@@ -213,7 +217,7 @@ def optimize(prep: Prepared, *, settings: RecognitionSettings = RecognitionSetti
                              archive_scorer=scorer if settings.archive else None, archive_size=settings.archive,
                              climb_scorer=full_scorer if settings.climb else None, climb_starts=settings.climb,
                              rng=rng)
-    cands = [_with_ground(c, prep.ground) for c in cands]
+    cands = with_drawn_frames(_with_ground(c, prep.ground) for c in cands)
     return rerank(cands, prep.probability, prep.conn, prep.ground_strength, ranking=settings.ranking,
                   limit=settings.top, groups=groups)
 
