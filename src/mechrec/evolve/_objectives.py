@@ -30,8 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.model import edge_pairs
-from mechrec.model._genome import edge_bodies
+from mechrec.model import _compiled, edge_pairs
 
 OBJECTIVES = ("f1", "f2", "f3", "f4", "f5")
 SIGNS = np.array([-1.0, -1.0, 1.0, 1.0, -1.0])
@@ -108,14 +107,13 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     """
     n = problem.n
     rows, cols = edge_pairs(n)
-    bodies = edge_bodies(edges, n)
-    counts = bodies.counts
+    n_bodies, counts = _compiled.body_counts(edges, n)  # edge_bodies, compiled when Numba is installed
     on_body = counts > 0  # an edge's joints are active (edges are masked)
     grounded = counts == 1
     if problem.ground is not None:
         grounded |= on_body & problem.ground[None, :]
     frame = grounded.any(axis=1)
-    n_bodies = bodies.n_bodies + frame
+    n_bodies = n_bodies + frame
     connections = (counts + grounded).sum(axis=1) - on_body.sum(axis=1)
     out = np.empty((len(active), 4), dtype=bool)
     out[:, 0] = 3 * (n_bodies - 1) - 2 * connections == 1

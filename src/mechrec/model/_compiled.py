@@ -1,0 +1,165 @@
+"""Optional compiled kernels (Numba), each with the pure-NumPy function it equals.
+
+Installed with the ``fast`` extra (``pip install mechrec[fast]``); without Numba,
+or with the environment variable ``MECHREC_NO_NUMBA`` set to a non-empty value
+other than ``0``, :data:`AVAILABLE` is False and the callers use their NumPy code.
+Every kernel returns exactly what its NumPy counterpart returns (integers and
+booleans only, so there is no rounding to differ in); the tests compare them on
+seeded random inputs.
+
+Compiled code is cached beside this file when the directory is writable
+(``cache=True``), so a process pays the compilation (a few seconds) once per
+installation, not once per run.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+AVAILABLE = False
+"""Whether the compiled kernels are in use (Numba importable and not switched off)."""
+
+if os.environ.get("MECHREC_NO_NUMBA", "") in ("", "0"):
+    try:
+        import numba
+    except ImportError:  # the pure-NumPy code is used
+        numba = None
+    AVAILABLE = numba is not None
+else:
+    numba = None
+
+
+def _swar_popcount(x):
+    """Number of set bits of a non-negative int64 (a SWAR sum: Numba has no popcount of its own)."""
+    x = x - ((x >> 1) & 0x5555555555555555)
+    x = (x & 0x3333333333333333) + ((x >> 2) & 0x3333333333333333)
+    x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0F
+    x += x >> 8
+    x += x >> 16
+    x += x >> 32
+    return x & 0x7F
+
+
+_popcount = _swar_popcount
+
+
+def _body_counts(edges, n, rows, cols, n_bodies, counts):
+    """Fill ``n_bodies`` ``(P,)`` and ``counts`` ``(P, N)`` (zeroed) with the maximal cliques of each graph.
+
+    Bron-Kerbosch with Tomita's pivot (the joint of P or X with most neighbours in
+    P), depth first with an explicit stack of bit masks per graph; the cliques are
+    those of :func:`mechrec.model._genome.edge_bodies` (a graph's maximal cliques
+    do not depend on the order they are found in).
+    """
+    p, e = edges.shape
+    nbr = np.zeros(n, np.int64)
+    clique = np.zeros(n + 2, np.int64)
+    cand = np.zeros(n + 2, np.int64)
+    excl = np.zeros(n + 2, np.int64)
+    branch = np.zeros(n + 2, np.int64)
+    one = np.int64(1)
+    for i in range(p):
+        for v in range(n):
+            nbr[v] = 0
+        for k in range(e):
+            if edges[i, k]:
+                a = rows[k]
+                b = cols[k]
+                nbr[a] |= one << b
+                nbr[b] |= one << a
+        root = np.int64(0)
+        for v in range(n):
+            if nbr[v] != 0:
+                root |= one << v
+        if root == 0:
+            continue
+        depth = 0
+        clique[0] = 0
+        cand[0] = root
+        excl[0] = 0
+        best, pivot = -1, 0
+        either = root
+        while either != 0:
+            low = either & -either
+            v = _popcount(low - 1)
+            c = _popcount(root & nbr[v])
+            if c > best:
+                best, pivot = c, v
+            either ^= low
+        branch[0] = root & ~nbr[pivot]
+        while depth >= 0:
+            b = branch[depth]
+            if b == 0:
+                depth -= 1
+                continue
+            low = b & -b
+            branch[depth] = b ^ low
+            v = _popcount(low - 1)
+            nv = nbr[v]
+            r = clique[depth] | low
+            pc = cand[depth] & nv
+            xc = excl[depth] & nv
+            cand[depth] &= ~low
+            excl[depth] |= low
+            if pc == 0:
+                if xc == 0:  # maximal
+                    n_bodies[i] += 1
+                    while r != 0:
+                        bit = r & -r
+                        counts[i, _popcount(bit - 1)] += 1
+                        r ^= bit
+                continue
+            best, pivot = -1, 0
+            either = pc | xc
+            while either != 0:
+                low = either & -either
+                u = _popcount(low - 1)
+                c = _popcount(pc & nbr[u])
+                if c > best:
+                    best, pivot = c, u
+                either ^= low
+            depth += 1
+            clique[depth] = r
+            cand[depth] = pc
+            excl[depth] = xc
+            branch[depth] = pc & ~nbr[pivot]
+
+
+if AVAILABLE:
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _ctpop(typingctx, x):
+        """The CPU's population count of an int64 (LLVM ``ctpop``)."""
+
+        def codegen(context, builder, signature, args):
+            return builder.ctpop(args[0])
+
+        return numba.types.int64(numba.types.int64), codegen
+
+    _popcount = _ctpop
+    _body_counts = numba.njit(cache=True, nogil=True)(_body_counts)
+
+
+def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Number of bodies ``(P,)`` and bodies at each joint ``(P, N)`` (int64) of graphs given by edge bits ``(P, E)``.
+
+    Equals ``edge_bodies(edges, n).n_bodies`` and ``.counts``
+    (:func:`mechrec.model._genome.edge_bodies`): compiled when :data:`AVAILABLE`
+    (4-10× faster on the study's graphs), ``edge_bodies`` itself otherwise.
+    """
+    from mechrec.model._genome import edge_bodies, edge_pairs
+
+    if not AVAILABLE:
+        bodies = edge_bodies(edges, n)
+        return bodies.n_bodies, bodies.counts
+    if n > 62:
+        raise ValueError("body_counts supports at most 62 joints")
+    edges = np.ascontiguousarray(edges, dtype=bool)
+    rows, cols = (np.ascontiguousarray(a, dtype=np.int64) for a in edge_pairs(n))
+    n_bodies = np.zeros(len(edges), np.int64)
+    counts = np.zeros((len(edges), n), np.int64)
+    _body_counts(edges, n, rows, cols, n_bodies, counts)
+    return n_bodies, counts

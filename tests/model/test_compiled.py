@@ -1,0 +1,38 @@
+"""The optional compiled kernels equal the NumPy code they replace (seeded random inputs)."""
+
+import numpy as np
+import pytest
+
+from mechrec.model import _compiled, edge_pairs
+from mechrec.model._genome import edge_bodies
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 8, 9, 14, 20, 31])
+def test_body_counts_equal_edge_bodies(n):
+    rng = np.random.default_rng(n)
+    e = n * (n - 1) // 2
+    for density in (0.0, 0.1, 0.3, 0.5, 0.8, 1.0):
+        edges = rng.random((200, e)) < density
+        n_bodies, counts = _compiled.body_counts(edges, n)
+        bodies = edge_bodies(edges, n)
+        assert n_bodies.dtype == np.int64 and counts.dtype == np.int64
+        np.testing.assert_array_equal(n_bodies, bodies.n_bodies)
+        np.testing.assert_array_equal(counts, bodies.counts)
+
+
+@pytest.mark.parametrize("n", [4, 7, 10])
+def test_kernel_itself_equals_edge_bodies(n):
+    """The kernel as run (compiled with Numba, plain Python without) on small graphs."""
+    rng = np.random.default_rng(100 + n)
+    edges = rng.random((40, n * (n - 1) // 2)) < 0.5
+    rows, cols = (np.ascontiguousarray(a, dtype=np.int64) for a in edge_pairs(n))
+    n_bodies, counts = np.zeros(40, np.int64), np.zeros((40, n), np.int64)
+    _compiled._body_counts(edges, n, rows, cols, n_bodies, counts)
+    bodies = edge_bodies(edges, n)
+    np.testing.assert_array_equal(n_bodies, bodies.n_bodies)
+    np.testing.assert_array_equal(counts, bodies.counts)
+
+
+def test_swar_popcount():
+    values = [0, 1, 2, 3, 255, 2**40 + 7, 2**62 - 1, *np.random.default_rng(0).integers(0, 2**62, 50).tolist()]
+    assert [_compiled._swar_popcount(v) for v in values] == [bin(v).count("1") for v in values]
