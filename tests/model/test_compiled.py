@@ -36,3 +36,24 @@ def test_kernel_itself_equals_edge_bodies(n):
 def test_swar_popcount():
     values = [0, 1, 2, 3, 255, 2**40 + 7, 2**62 - 1, *np.random.default_rng(0).integers(0, 2**62, 50).tolist()]
     assert [_compiled._swar_popcount(v) for v in values] == [bin(v).count("1") for v in values]
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="Numba not installed")
+@pytest.mark.parametrize("seed", range(8))
+def test_front_ranks_equal_moocore_where_needed(seed):
+    """Exact fronts up to the cut, the cut + 1 beyond: with ties, equal rows and weights, as truncated_ranks."""
+    from mechrec.evolve._sorting import pareto_ranks
+
+    rng = np.random.default_rng(seed)
+    p = int(rng.integers(1, 700))
+    f = rng.random((p, 5)) if seed % 2 else rng.integers(0, 5, size=(p, 5)).astype(float)
+    f[rng.integers(0, p, p // 4)] = f[rng.integers(0, p, p // 4)]  # equal rows
+    weight = rng.integers(1, 4, p)
+    full = pareto_ranks(f)
+    points = np.repeat(np.arange(p), weight)
+    for n_best in (1, 17, p // 2 + 1, int(weight.sum()), int(weight.sum()) + 5):
+        ranks = _compiled.front_ranks(f, n_best, weight)
+        cut = np.sort(full[points])[min(n_best, len(points)) - 1]
+        exact = full <= cut
+        np.testing.assert_array_equal(ranks[exact], full[exact])
+        assert (ranks[~exact] == cut + 1).all()

@@ -13,14 +13,22 @@ from __future__ import annotations
 
 import numpy as np
 
-PEEL_FRONTS = 8
+from mechrec.model import _compiled
+
+COMPILED_MAX_POINTS = 20_000
+""":func:`truncated_ranks` uses the compiled bit-set sort (:func:`mechrec.model._compiled.front_ranks`) up to this many
+points when Numba is installed: it holds P² bits (50 MB at the limit)."""
+
+PEEL_FRONTS = 16
 """:func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
 
-FIRST_FRONT_SHARE = 1 / 3.5
+FIRST_FRONT_SHARE = 1 / 16
 """:func:`truncated_ranks` ranks the rest at once when the first front fills less than this share of the points needed.
 
-The later fronts are lighter than the first, so the points needed then take
-about eight fronts or more: they are ranked in one call rather than peeled.
+The points needed then take about 15 fronts or more, and one :func:`moocore.pareto_rank`
+of all of them costs less than peeling them (on the study's populations of 5,000-8,000
+distinct points in 5-D, peeling up to 14 fronts with :func:`moocore.is_nondominated` took
+0-30 % less time than ranking them at once; at 20 fronts it took 7 % more).
 """
 
 
@@ -46,12 +54,17 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     of ``n_best`` (and from the start when every point is needed). The
     points are handed to moocore sorted by the first objective, which makes its scan
     about twice as fast (a front does not depend on the order of the points).
+    With Numba installed, up to :data:`COMPILED_MAX_POINTS` points are ranked by
+    :func:`mechrec.model._compiled.front_ranks` instead (the same fronts, every point
+    beyond them at the cut + 1; 2.7× faster on the study's populations).
     """
     import moocore
 
     p = len(f)
-    ranks = np.zeros(p, dtype=np.int64)
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
+    if _compiled.AVAILABLE and 0 < p <= COMPILED_MAX_POINTS:
+        return _compiled.front_ranks(f, n_best, weight)
+    ranks = np.zeros(p, dtype=np.int64)
     rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
     filled = 0
     front = 0

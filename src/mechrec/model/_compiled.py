@@ -127,6 +127,106 @@ def _body_counts(edges, n, rows, cols, n_bodies, counts):
             branch[depth] = pc & ~nbr[pivot]
 
 
+def _front_ranks(f, orders, weight, n_best, ranks):
+    """Fill ``ranks`` ``(P,)`` with the fronts of the points of ``f`` ``(P, M)`` as far as ``n_best`` need.
+
+    ``orders`` ``(M, P)``: the points sorted by each objective (ties in any order).
+    For each point the set of the points no worse in every objective is built as a
+    bit set (the intersection over the objectives of a prefix of each sorted order,
+    ties included), less the point's equals (found among its ties in the objective
+    with the smallest largest tie): what is left are its dominators. Fronts are then
+    peeled: a point is in the next front when none of its dominators is left. Every
+    point after the first front at which the weights of the ranked points reach
+    ``n_best`` gets that front + 1. Returns the number of fronts ranked.
+    """
+    m, p = orders.shape
+    words = (p + 63) >> 6
+    one = np.uint64(1)
+    dom = np.empty((p, words), np.uint64)
+    running = np.zeros(words, np.uint64)
+    fewest, tie_objective = p + 1, 0
+    for k in range(m):
+        order = orders[k]
+        for w in range(words):
+            running[w] = 0
+        largest = 0
+        t = 0
+        while t < p:
+            u = t + 1
+            value = f[order[t], k]
+            while u < p and f[order[u], k] == value:
+                u += 1
+            largest = max(largest, u - t)
+            for s in range(t, u):
+                q = order[s]
+                running[q >> 6] |= one << np.uint64(q & 63)
+            for s in range(t, u):
+                q = order[s]
+                if k == 0:
+                    for w in range(words):
+                        dom[q, w] = running[w]
+                else:
+                    for w in range(words):
+                        dom[q, w] &= running[w]
+            t = u
+        if largest < fewest:
+            fewest, tie_objective = largest, k
+    # equal points do not dominate each other (nor a point itself): they tie in every objective
+    order = orders[tie_objective]
+    t = 0
+    while t < p:
+        u = t + 1
+        value = f[order[t], tie_objective]
+        while u < p and f[order[u], tie_objective] == value:
+            u += 1
+        for s in range(t, u):
+            q = order[s]
+            for s2 in range(t, u):
+                r = order[s2]
+                same = True
+                for k in range(m):
+                    if f[q, k] != f[r, k]:
+                        same = False
+                        break
+                if same:
+                    dom[q, r >> 6] &= ~(one << np.uint64(r & 63))
+        t = u
+    alive = np.zeros(words, np.uint64)
+    for q in range(p):
+        alive[q >> 6] |= one << np.uint64(q & 63)
+    rest = np.arange(p)
+    n_rest = p
+    members = np.empty(p, np.int64)
+    filled = 0
+    front = 0
+    while n_rest > 0 and filled < n_best:
+        n_members = 0
+        n_keep = 0
+        for t in range(n_rest):
+            q = rest[t]
+            dominated = False
+            for w in range(words):
+                if dom[q, w] & alive[w]:
+                    dominated = True
+                    break
+            if dominated:
+                rest[n_keep] = q
+                n_keep += 1
+            else:
+                members[n_members] = q
+                n_members += 1
+                ranks[q] = front
+                filled += weight[q]
+        for t in range(n_members):
+            q = members[t]
+            alive[q >> 6] &= ~(one << np.uint64(q & 63))
+        n_rest = n_keep
+        front += 1
+    for t in range(n_rest):
+        ranks[rest[t]] = front
+    return front
+
+
 if AVAILABLE:
     from numba.extending import intrinsic
 
@@ -141,6 +241,7 @@ if AVAILABLE:
 
     _popcount = _ctpop
     _body_counts = numba.njit(cache=True, nogil=True)(_body_counts)
+    _front_ranks = numba.njit(cache=True, nogil=True)(_front_ranks)
 
 
 def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -163,3 +264,23 @@ def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     counts = np.zeros((len(edges), n), np.int64)
     _body_counts(edges, n, rows, cols, n_bodies, counts)
     return n_bodies, counts
+
+
+def front_ranks(f: np.ndarray, n_best: int, weight: np.ndarray) -> np.ndarray:
+    """Fronts (0 first, minimisation) of the points of ``f`` ``(P, M)`` as far as the best ``n_best`` need, ``(P,)``.
+
+    Exact up to the first front at which the ``weight`` ``(P,)`` int of the points
+    ranked reaches ``n_best``; every point beyond gets that front + 1, as
+    :func:`mechrec.evolve._sorting.truncated_ranks` gives them when it peels. By
+    bit sets of dominators (:func:`_front_ranks`): O(P² M / 64) word operations,
+    faster than :func:`moocore.is_nondominated` front by front on the study's
+    5-D populations. Only with :data:`AVAILABLE` (the caller uses moocore otherwise).
+    """
+    f = np.ascontiguousarray(f, dtype=float)
+    p = len(f)
+    ranks = np.zeros(p, dtype=np.int64)
+    if p == 0:
+        return ranks
+    orders = np.ascontiguousarray(f.T).argsort(axis=1)
+    _front_ranks(f, orders, np.asarray(weight, dtype=np.int64), int(n_best), ranks)
+    return ranks
