@@ -2,7 +2,7 @@
 
 The same seeded sample of study runs is run on an embedded LocalCluster with 1 and
 then 2 single-threaded worker processes (cluster start-up excluded; each worker's
-one-off imports and topology atlas are warmed up first), and the full study's
+one-off imports, topology atlas and compiled kernels are warmed up first), and the full study's
 duration is extrapolated from each rate. The machine's load average is printed
 too: other processes on a shared machine slow both columns. The CPU time the
 workers used during each pass (``time.process_time`` in every worker) gives the
@@ -19,7 +19,7 @@ The workers are started as ``mechrec experiment parameterized`` starts them
 which turns off glibc's adaptive mmap threshold (a six- or eight-bar run then spends
 almost as long in page faults as in NumPy).
 
-Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0]``
+Run: ``python benchmarks/bench_study.py [--sample 200] [--seed 0] [--workers 1,2]``
 """
 
 from __future__ import annotations
@@ -34,11 +34,13 @@ from mechrec.experiments import ResultStore, dask_client, n_runs, run_batch, run
 
 
 def warm(_):
+    """A worker's one-off set-up: the truths, and one study run (imports; compiled kernels, with Numba)."""
     from mechrec.experiments import truth_mechanism
-    from mechrec.experiments._parameterized import MECHANISMS
+    from mechrec.experiments._parameterized import MECHANISMS, run_one, run_spec
 
     for name in MECHANISMS:
         truth_mechanism(name)
+    run_one(run_spec(8, 0))
     return True
 
 
@@ -51,6 +53,9 @@ def main():
     ap.add_argument("--sample", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--batch-size", type=int, default=5)
+    ap.add_argument("--workers", default="1,2",
+                    help="comma-separated numbers of workers, one pass each (default 1,2; the per-cell table is of the "
+                         "first pass)")
     args = ap.parse_args()
     specs = study_specs(args.seed, args.sample)
     print(f"## Study throughput ({len(specs)} sampled runs, seed {args.seed}, batch {args.batch_size}, "
@@ -60,7 +65,7 @@ def main():
           "full study on idle cores | load average after |")
     print("|---|---|---|---|---|---|---|")
     rows = None
-    for workers in (1, 2):
+    for workers in (int(w) for w in args.workers.split(",")):
         with contextlib.ExitStack() as stack:
             tmp = stack.enter_context(tempfile.TemporaryDirectory())
             client = stack.enter_context(dask_client(workers=workers))
@@ -76,7 +81,7 @@ def main():
         print(f"| {workers} | {wall:.1f} | {rate:.2f} | {n_runs() / rate / 3600:.1f} h | {cpu:.3f} | "
               f"{n_runs() * cpu / workers / 3600:.1f} h | {os.getloadavg()[0]:.2f} |", flush=True)
 
-    print("\n## Per-run wall time by cell (1-worker pass, seconds inside the worker)\n")
+    print("\n## Per-run wall time by cell (first pass, seconds inside the worker)\n")
     print("| mechanism | Pr | N | runs | median s | mean s | share of the study's time |")
     print("|---|---|---|---|---|---|---|")
     cells = rows.groupby(["mechanism", "precision"]).agg(
