@@ -94,8 +94,10 @@ def run_one(spec: dict, *, settings=TABLE1) -> dict:
     problem = Problem.from_detections(det.joint_strength, det.connection_strength, det.positions, d_min=d_min)
     run_seed = np.random.SeedSequence(spec["seed"], spawn_key=(spec["set_id"], spec["run"]))
     genomes, f = optimise(problem, settings=settings, runs=1, rng=np.random.default_rng(run_seed))
-    # Only hypotheses with as many joints as the truth can equal it; skip building the rest.
-    same_size = genomes[:, :det.n].sum(axis=1) == truth.n_joints
+    # Only hypotheses with as many joints and edges as the truth can equal it (a candidate's edges are its
+    # genome's: every edge lies in a maximal clique); skip building the rest.
+    same_size = (genomes[:, :det.n].sum(axis=1) == truth.n_joints) & (genomes[:, det.n:].sum(axis=1)
+                                                                      == len(truth.edges))
     cands = to_candidates(genomes[same_size], f[same_size], det.positions)
     positions = np.flatnonzero(same_size)
     k = first_match([c.mechanism for c in cands], truth)
