@@ -96,3 +96,25 @@ def test_report_files(tmp_path):
     assert all(p.stat().st_size > 1000 for p in paths[:2])
     text = paths[2].read_text()
     assert "Connection-strength parameters dominate" in text and "16.2 h" in text
+
+
+def test_match_rank_is_the_rank_among_all_candidates():
+    """run_one matches only the candidates with the truth's numbers of joints and edges: the same rank."""
+    from mechrec.evolve import TABLE1, Problem, optimise, to_candidates
+    from mechrec.experiments import parameterized_detections
+    from mechrec.experiments._parameterized import DETECTION, truth_mechanism
+    from mechrec.model import first_match, scaled_d_min
+
+    ranks = []
+    for spec in [run_spec(t, 0) for t in (87, 39684, 77888, 39685)] + _cheap(1, 3):  # ranks 7, 10, 1, 0 ...
+        truth = truth_mechanism(spec["mechanism"])
+        det = parameterized_detections(truth, _grid()[spec["tuple_index"]], settings=DETECTION,
+                                       rng=np.random.SeedSequence(spec["seed"], spawn_key=(spec["set_id"],)))
+        problem = Problem.from_detections(det.joint_strength, det.connection_strength, det.positions,
+                                          d_min=scaled_d_min(DETECTION.width, DETECTION.height))
+        rng = np.random.default_rng(np.random.SeedSequence(spec["seed"], spawn_key=(spec["set_id"], spec["run"])))
+        genomes, f = optimise(problem, settings=TABLE1, runs=1, rng=rng)
+        k = first_match([c.mechanism for c in to_candidates(genomes, f, det.positions)], truth)
+        ranks.append(0 if k is None else k)
+        assert run_one(spec)["match_rank"] == ranks[-1]
+    assert ranks[:3] == [7, 10, 1]
