@@ -216,3 +216,18 @@ def test_distinct_words_with_and_without_room_for_the_index_match_numpy():
         first, inverse, keys = _distinct_words(words)
         k, f, i = np.unique(words, return_index=True, return_inverse=True)
         assert np.array_equal(keys, k) and np.array_equal(first, f) and np.array_equal(inverse, i.ravel())
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_distinct_keys_equal_np_unique(seed):
+    from mechrec.evolve._nsga2 import _distinct_keys
+
+    rng = np.random.default_rng(seed)
+    for p, distinct in ((0, 1), (1, 1), (50, 3), (2000, 1500), (3000, 20)):
+        pool = rng.integers(0, 2**64, distinct, dtype=np.uint64, endpoint=False)
+        keys = pool[rng.integers(0, distinct, p)]
+        unique, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        got = _distinct_keys(keys)
+        for a, b in zip(got, (first, inverse.ravel(), unique), strict=True):
+            np.testing.assert_array_equal(a, b)
+            assert a.dtype == b.dtype

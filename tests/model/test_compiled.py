@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mechrec.model import _compiled, edge_pairs
+from mechrec.model import _compiled
 from mechrec.model._genome import edge_bodies
 
 
@@ -25,9 +25,8 @@ def test_kernel_itself_equals_edge_bodies(n):
     """The kernel as run (compiled with Numba, plain Python without) on small graphs."""
     rng = np.random.default_rng(100 + n)
     edges = rng.random((40, n * (n - 1) // 2)) < 0.5
-    rows, cols = (np.ascontiguousarray(a, dtype=np.int64) for a in edge_pairs(n))
     n_bodies, counts = np.zeros(40, np.int64), np.zeros((40, n), np.int64)
-    _compiled._body_counts(edges, n, rows, cols, n_bodies, counts)
+    _compiled._body_counts(_compiled._packed_edges(edges), n, n_bodies, counts)
     bodies = edge_bodies(edges, n)
     np.testing.assert_array_equal(n_bodies, bodies.n_bodies)
     np.testing.assert_array_equal(counts, bodies.counts)

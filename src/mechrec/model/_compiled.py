@@ -45,15 +45,19 @@ def _swar_popcount(x):
 _popcount = _swar_popcount
 
 
-def _body_counts(edges, n, rows, cols, n_bodies, counts):
+def _body_counts(words, n, n_bodies, counts):
     """Fill ``n_bodies`` ``(P,)`` and ``counts`` ``(P, N)`` (zeroed) with the maximal cliques of each graph.
+
+    ``words`` ``(P, W)`` uint64: each graph's edge bits (genome order) packed least
+    significant first, with a zero word after the last (:func:`_packed_edges`): the
+    neighbours of joint a above it are one field of ``n - 1 - a`` bits.
 
     Bron-Kerbosch with Tomita's pivot (the joint of P or X with most neighbours in
     P), depth first with an explicit stack of bit masks per graph; the cliques are
     those of :func:`mechrec.model._genome.edge_bodies` (a graph's maximal cliques
     do not depend on the order they are found in).
     """
-    p, e = edges.shape
+    p = words.shape[0]
     nbr = np.zeros(n, np.int64)
     clique = np.zeros(n + 2, np.int64)
     cand = np.zeros(n + 2, np.int64)
@@ -63,12 +67,21 @@ def _body_counts(edges, n, rows, cols, n_bodies, counts):
     for i in range(p):
         for v in range(n):
             nbr[v] = 0
-        for k in range(e):
-            if edges[i, k]:
-                a = rows[k]
-                b = cols[k]
-                nbr[a] |= one << b
-                nbr[b] |= one << a
+        offset = 0
+        for a in range(n - 1):
+            length = n - 1 - a
+            shift = offset & 63
+            field = words[i, offset >> 6] >> np.uint64(shift)
+            if shift + length > 64:
+                field |= words[i, (offset >> 6) + 1] << np.uint64(64 - shift)
+            field &= (np.uint64(1) << np.uint64(length)) - np.uint64(1)
+            above = np.int64(field) << (a + 1)
+            nbr[a] |= above
+            while above != 0:  # and joint a is a neighbour of each of them
+                low = above & -above
+                nbr[_popcount(low - 1)] |= one << a
+                above ^= low
+            offset += length
         root = np.int64(0)
         for v in range(n):
             if nbr[v] != 0:
@@ -251,19 +264,25 @@ def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     (:func:`mechrec.model._genome.edge_bodies`): compiled when :data:`AVAILABLE`
     (4-10× faster on the study's graphs), ``edge_bodies`` itself otherwise.
     """
-    from mechrec.model._genome import edge_bodies, edge_pairs
+    from mechrec.model._genome import edge_bodies
 
     if not AVAILABLE:
         bodies = edge_bodies(edges, n)
         return bodies.n_bodies, bodies.counts
     if n > 62:
         raise ValueError("body_counts supports at most 62 joints")
-    edges = np.ascontiguousarray(edges, dtype=bool)
-    rows, cols = (np.ascontiguousarray(a, dtype=np.int64) for a in edge_pairs(n))
     n_bodies = np.zeros(len(edges), np.int64)
     counts = np.zeros((len(edges), n), np.int64)
-    _body_counts(edges, n, rows, cols, n_bodies, counts)
+    _body_counts(_packed_edges(edges), n, n_bodies, counts)
     return n_bodies, counts
+
+
+def _packed_edges(edges: np.ndarray) -> np.ndarray:
+    """Edge bits ``(P, E)`` bool as ``(P, W)`` uint64, least significant bit first, a zero word after the last."""
+    octets = np.packbits(edges, axis=1, bitorder="little")
+    padded = np.zeros((len(octets), 8 * (octets.shape[1] // 8 + 1)), dtype=np.uint8)
+    padded[:, : octets.shape[1]] = octets
+    return padded.view("<u8")
 
 
 def front_ranks(f: np.ndarray, n_best: int, weight: np.ndarray) -> np.ndarray:
