@@ -1,7 +1,9 @@
 """Fast non-dominated sorting and crowding distance (Deb et al. 2002), vectorised.
 
 Ranks come from :mod:`moocore` (:func:`moocore.pareto_rank`, or front by front with
-:func:`moocore.is_nondominated` when only the first few fronts are needed). The
+:func:`moocore.is_nondominated` when only the first few fronts are needed), or with
+Numba installed from bit sets of dominators (:func:`mechrec.model._compiled.front_ranks`,
+the same fronts). The
 crowding distance is computed for all fronts and objectives at once: each
 objective's values are replaced by integer codes that sort alike
 (:func:`value_codes`), so (front, value) is one small integer and one radix sort

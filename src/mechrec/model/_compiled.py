@@ -3,9 +3,9 @@
 Installed with the ``fast`` extra (``pip install mechrec[fast]``); without Numba,
 or with the environment variable ``MECHREC_NO_NUMBA`` set to a non-empty value
 other than ``0``, :data:`AVAILABLE` is False and the callers use their NumPy code.
-Every kernel returns exactly what its NumPy counterpart returns (integers and
-booleans only, so there is no rounding to differ in); the tests compare them on
-seeded random inputs.
+Every kernel returns exactly what its NumPy counterpart returns (they work on
+integers and booleans and only compare floats, so there is no rounding to differ
+in); the tests compare them on seeded random inputs.
 
 Compiled code is cached beside this file when the directory is writable
 (``cache=True``), so a process pays the compilation (a few seconds) once per
