@@ -23,6 +23,7 @@ operator, so the same seed gives the same run.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -268,7 +269,7 @@ def tournament(mu: int, n_winners: int, k: int, rng: np.random.Generator) -> np.
 
 def random_bits(shape, rng: np.random.Generator) -> np.ndarray:
     """Independent fair bits of ``shape``, bool: eight from each random byte."""
-    size = int(np.prod(shape))
+    size = math.prod(shape) if isinstance(shape, tuple) else int(np.prod(shape))  # math.prod: a fraction of the cost
     raw = rng.integers(0, 256, size=-(-size // 8), dtype=np.uint8)
     return np.unpackbits(raw, count=size).view(bool).reshape(shape)
 
@@ -280,7 +281,7 @@ def bernoulli_mask(shape, probability: float, rng: np.random.Generator) -> np.nd
     waiting times of a Bernoulli process), so the cost grows with the number of
     ones, not of bits.
     """
-    size = int(np.prod(shape))
+    size = math.prod(shape) if isinstance(shape, tuple) else int(np.prod(shape))  # math.prod: a fraction of the cost
     out = np.zeros(size, dtype=bool)
     if probability >= 1.0:
         out[:] = True
