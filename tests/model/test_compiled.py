@@ -56,3 +56,22 @@ def test_front_ranks_equal_moocore_where_needed(seed):
         exact = full <= cut
         np.testing.assert_array_equal(ranks[exact], full[exact])
         assert (ranks[~exact] == cut + 1).all()
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="Numba not installed")
+@pytest.mark.parametrize("seed", range(10))
+def test_copies_crowding_equals_numpy(seed, monkeypatch):
+    """crowding_of_copies compiled and in NumPy: bit-for-bit the same distances (ties, copies, constant fronts)."""
+    from mechrec.evolve import _sorting
+
+    rng = np.random.default_rng(seed)
+    r = int(rng.integers(1, 300))
+    f = rng.integers(0, 1 + seed, size=(r, 5)).astype(float) / 7 if seed % 3 else rng.random((r, 5))
+    f[:, 4] = -rng.integers(0, 5, r) / 4
+    row_ranks = rng.integers(0, 1 + seed % 4, r)
+    rows = rng.permutation(np.r_[np.arange(r), rng.integers(0, r, int(rng.integers(0, 3 * r)))])
+    compiled = _sorting.crowding_of_copies(f, row_ranks, rows)
+    monkeypatch.setattr(_compiled, "AVAILABLE", False)
+    numpy = _sorting.crowding_of_copies(f, row_ranks, rows)
+    np.testing.assert_array_equal(compiled, numpy)
+    assert compiled.tobytes() == numpy.tobytes()

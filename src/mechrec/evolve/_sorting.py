@@ -211,6 +211,11 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     width = int(codes.max()) + 1
     key = row_ranks * width + codes  # (M, R)
     order = np.argsort(_small(key), axis=1, kind="stable")
+    if _compiled.AVAILABLE:  # the loop below, compiled: the same distances
+        d = np.zeros((m, p))
+        _compiled._copies_crowding(np.ascontiguousarray(f, dtype=float), np.asarray(row_ranks, dtype=np.int64),
+                                   order, lowest, highest, copies, d)
+        return _summed(d, row_ranks[rows])
     objective = np.repeat(np.arange(m), r)
     row = order.ravel()
     sorted_key = key.ravel()[(order + r * np.arange(m)[:, None]).ravel()]
@@ -247,10 +252,14 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     d = np.zeros((m, p))
     d[group_objective, high] = np.where(single, alone, at_high)
     d[group_objective[~single], low[~single]] = at_low[~single]
+    return _summed(d, row_ranks[rows])
+
+
+def _summed(d: np.ndarray, ranks: np.ndarray) -> np.ndarray:
+    """Crowding distances ``(P,)``: the objectives' ``d`` ``(M, P)`` summed in order, inf on fronts of one point."""
     out = d[0].copy()
-    for k in range(1, m):  # summed objective by objective, in order
+    for k in range(1, len(d)):  # summed objective by objective, in order
         out += d[k]
-    ranks = row_ranks[rows]
     out[np.bincount(ranks)[ranks] == 1] = np.inf
     return out
 

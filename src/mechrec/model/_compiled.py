@@ -240,6 +240,66 @@ def _front_ranks(f, orders, weight, n_best, ranks):
     return front
 
 
+def _copies_crowding(f, row_ranks, order, lowest, highest, copies, d):
+    """Fill ``d`` ``(M, P)`` (zeroed) with each objective's crowding distances of points that are copies of rows.
+
+    The loop of :func:`mechrec.evolve._sorting.crowding_of_copies` after its sort:
+    ``order`` ``(M, R)`` holds the rows by (front, value) per objective; each run of
+    equal (front, value) is a group, its points' lowest and highest indices and its
+    number of points taken from ``lowest``, ``highest`` and ``copies`` ``(R,)``. Within
+    a front, the group's highest point gets (next value - previous value) / span, or
+    (next - its value) / span when the group has more points, whose lowest then gets
+    (its value - previous) / span; a front's first and last groups get inf at those
+    ends (0 when the front is constant in the objective). The same operations on the
+    same floats as the NumPy code, so the same distances.
+    """
+    m, r = order.shape
+    start = np.empty(r + 1, np.int64)
+    low = np.empty(r, np.int64)
+    high = np.empty(r, np.int64)
+    size = np.empty(r, np.int64)
+    value = np.empty(r)
+    front = np.empty(r, np.int64)
+    for k in range(m):
+        o = order[k]
+        g = 0
+        t = 0
+        while t < r:  # the groups of objective k
+            row = o[t]
+            start[g] = t
+            value[g] = f[row, k]
+            front[g] = row_ranks[row]
+            lo, hi, n = lowest[row], highest[row], copies[row]
+            u = t + 1
+            while u < r and row_ranks[o[u]] == front[g] and f[o[u], k] == value[g]:
+                lo = min(lo, lowest[o[u]])
+                hi = max(hi, highest[o[u]])
+                n += copies[o[u]]
+                u += 1
+            low[g], high[g], size[g] = lo, hi, n
+            g += 1
+            t = u
+        a = 0
+        while a < g:  # the fronts: runs of groups of one front
+            b = a + 1
+            while b < g and front[b] == front[a]:
+                b += 1
+            span = value[b - 1] - value[a]
+            boundary = np.inf if span > 0 else 0.0
+            for h in range(a, b):
+                begins = h == a
+                ends = h == b - 1
+                if size[h] == 1:
+                    if begins or ends:
+                        d[k, high[h]] = boundary
+                    else:
+                        d[k, high[h]] = (value[h + 1] - value[h - 1]) / span
+                else:
+                    d[k, high[h]] = boundary if ends else (value[h + 1] - value[h]) / span
+                    d[k, low[h]] = boundary if begins else (value[h] - value[h - 1]) / span
+            a = b
+
+
 if AVAILABLE:
     from numba.extending import intrinsic
 
@@ -255,6 +315,7 @@ if AVAILABLE:
     _popcount = _ctpop
     _body_counts = numba.njit(cache=True, nogil=True)(_body_counts)
     _front_ranks = numba.njit(cache=True, nogil=True)(_front_ranks)
+    _copies_crowding = numba.njit(cache=True, nogil=True)(_copies_crowding)
 
 
 def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
