@@ -75,3 +75,21 @@ def test_copies_crowding_equals_numpy(seed, monkeypatch):
     numpy = _sorting.crowding_of_copies(f, row_ranks, rows)
     np.testing.assert_array_equal(compiled, numpy)
     assert compiled.tobytes() == numpy.tobytes()
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="Numba not installed")
+@pytest.mark.parametrize("seed", range(10))
+def test_sorted_crowding_equals_numpy(seed, monkeypatch):
+    """crowding_distance compiled and in NumPy: bit-for-bit the same distances (ties, shared rows, one-point fronts)."""
+    from mechrec.evolve import _sorting
+
+    rng = np.random.default_rng(seed)
+    u = int(rng.integers(1, 300))
+    f = rng.integers(0, 1 + seed, size=(u, 5)).astype(float) / 7 if seed % 3 else rng.random((u, 5))
+    rows = rng.integers(0, u, int(rng.integers(1, 2 * u))) if seed % 2 else None
+    p = u if rows is None else len(rows)
+    ranks = rng.integers(0, 1 + seed % 5, p) if seed != 3 else np.arange(p)  # seed 3: every front one point
+    compiled = _sorting.crowding_distance(f, ranks, rows=rows)
+    monkeypatch.setattr(_compiled, "AVAILABLE", False)
+    numpy = _sorting.crowding_distance(f, ranks, rows=rows)
+    assert compiled.tobytes() == numpy.tobytes()

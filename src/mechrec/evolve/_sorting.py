@@ -159,6 +159,12 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
         by_code = np.argsort(_small(point_codes), axis=1, kind="stable")
         by_front = np.argsort(_small(ranks)[by_code], axis=1, kind="stable")
         order = np.take_along_axis(by_code, by_front, axis=1)
+    if _compiled.AVAILABLE:  # the rest, compiled: the same distances
+        by_point = np.empty((m, p))
+        _compiled._sorted_crowding(np.ascontiguousarray(f, dtype=float), np.asarray(rows, dtype=np.int64),
+                                   np.ascontiguousarray(order, dtype=np.int64), sorted_ranks.astype(np.int64),
+                                   by_point)
+        return _summed(by_point, ranks)
     # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
     objective = np.arange(m)[:, None]
     fk = f.T.ravel()[(rows[order] + u * objective).ravel()].reshape(m, p)
@@ -172,13 +178,7 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     d[:, bounds] = boundary[:, front[bounds]]
     by_point = np.empty((m, p))
     by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
-    out = by_point[0].copy()
-    for k in range(1, m):  # summed objective by objective, in order
-        out += by_point[k]
-    # Fronts of one point, or constant in every objective: treat as boundary.
-    single = np.bincount(ranks)[ranks] == 1
-    out[single] = np.inf
-    return out
+    return _summed(by_point, ranks)  # fronts of one point: inf, as a boundary
 
 
 def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -> np.ndarray:

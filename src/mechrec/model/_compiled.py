@@ -300,6 +300,35 @@ def _copies_crowding(f, row_ranks, order, lowest, highest, copies, d):
             a = b
 
 
+def _sorted_crowding(f, rows, order, sorted_ranks, d):
+    """Fill ``d`` ``(M, P)`` with each objective's crowding distance of every point.
+
+    The loop of :func:`mechrec.evolve._sorting.crowding_distance` after its sort:
+    ``order`` ``(M, P)`` holds the points by (front, value) per objective (the fronts
+    at the same places, ``sorted_ranks`` ``(P,)``), point ``i`` has the objectives
+    ``f[rows[i]]``. A front's first and last points get inf (0 when the front is
+    constant in the objective), the others (next value - previous value) / span,
+    divided by inf (so 0) when the span is 0, as the NumPy code divides.
+    """
+    m, p = order.shape
+    for k in range(m):
+        o = order[k]
+        a = 0
+        while a < p:
+            b = a + 1
+            while b < p and sorted_ranks[b] == sorted_ranks[a]:
+                b += 1
+            span = f[rows[o[b - 1]], k] - f[rows[o[a]], k]
+            boundary = np.inf if span > 0 else 0.0
+            if span == 0:
+                span = np.inf
+            for s in range(a + 1, b - 1):
+                d[k, o[s]] = (f[rows[o[s + 1]], k] - f[rows[o[s - 1]], k]) / span
+            d[k, o[a]] = boundary
+            d[k, o[b - 1]] = boundary
+            a = b
+
+
 if AVAILABLE:
     from numba.extending import intrinsic
 
@@ -316,6 +345,7 @@ if AVAILABLE:
     _body_counts = numba.njit(cache=True, nogil=True)(_body_counts)
     _front_ranks = numba.njit(cache=True, nogil=True)(_front_ranks)
     _copies_crowding = numba.njit(cache=True, nogil=True)(_copies_crowding)
+    _sorted_crowding = numba.njit(cache=True, nogil=True)(_sorted_crowding)
 
 
 def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
