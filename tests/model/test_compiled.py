@@ -26,7 +26,8 @@ def test_kernel_itself_equals_edge_bodies(n):
     rng = np.random.default_rng(100 + n)
     edges = rng.random((40, n * (n - 1) // 2)) < 0.5
     n_bodies, counts = np.zeros(40, np.int64), np.zeros((40, n), np.int64)
-    _compiled._body_counts(_compiled._packed_edges(edges), n, n_bodies, counts)
+    run = _compiled.kernel("_body_counts") if _compiled.available() else _compiled._body_counts
+    run(_compiled._packed_edges(edges), n, n_bodies, counts)
     bodies = edge_bodies(edges, n)
     np.testing.assert_array_equal(n_bodies, bodies.n_bodies)
     np.testing.assert_array_equal(counts, bodies.counts)
@@ -93,3 +94,14 @@ def test_sorted_crowding_equals_numpy(seed, monkeypatch):
     monkeypatch.setattr(_compiled, "AVAILABLE", False)
     numpy = _sorting.crowding_distance(f, ranks, rows=rows)
     assert compiled.tobytes() == numpy.tobytes()
+
+
+def test_numba_is_imported_on_first_use_only():
+    """``import mechrec`` does not import Numba (0.3 s); the first kernel call decides."""
+    import subprocess
+    import sys
+
+    code = ("import sys, mechrec.evolve, mechrec.model._compiled as c; print('numba' in sys.modules); "
+            "c.available(); print(c.AVAILABLE == ('numba' in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "True"]

@@ -161,9 +161,9 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
         order = np.take_along_axis(by_code, by_front, axis=1)
     if _compiled.AVAILABLE:  # the rest, compiled: the same distances
         by_point = np.empty((m, p))
-        _compiled._sorted_crowding(np.ascontiguousarray(f, dtype=float), np.asarray(rows, dtype=np.int64),
-                                   np.ascontiguousarray(order, dtype=np.int64), sorted_ranks.astype(np.int64),
-                                   by_point)
+        _compiled.kernel("_sorted_crowding")(np.ascontiguousarray(f, dtype=float), np.asarray(rows, dtype=np.int64),
+                                             np.ascontiguousarray(order, dtype=np.int64),
+                                             sorted_ranks.astype(np.int64), by_point)
         return _summed(by_point, ranks)
     # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
     objective = np.arange(m)[:, None]
@@ -213,8 +213,8 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     order = np.argsort(_small(key), axis=1, kind="stable")
     if _compiled.AVAILABLE:  # the loop below, compiled: the same distances
         d = np.zeros((m, p))
-        _compiled._copies_crowding(np.ascontiguousarray(f, dtype=float), np.asarray(row_ranks, dtype=np.int64),
-                                   order, lowest, highest, copies, d)
+        _compiled.kernel("_copies_crowding")(np.ascontiguousarray(f, dtype=float),
+                                             np.asarray(row_ranks, dtype=np.int64), order, lowest, highest, copies, d)
         return _summed(d, row_ranks[rows])
     objective = np.repeat(np.arange(m), r)
     row = order.ravel()

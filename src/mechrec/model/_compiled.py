@@ -2,14 +2,16 @@
 
 Installed with the ``fast`` extra (``pip install mechrec[fast]``); without Numba,
 or with the environment variable ``MECHREC_NO_NUMBA`` set to a non-empty value
-other than ``0``, :data:`AVAILABLE` is False and the callers use their NumPy code.
-Every kernel returns exactly what its NumPy counterpart returns (they work on
-integers and booleans and only compare floats, so there is no rounding to differ
-in); the tests compare them on seeded random inputs.
+other than ``0``, :func:`available` (and ``AVAILABLE``) is False and the callers use
+their NumPy code. Every kernel returns exactly what its NumPy counterpart returns:
+the clique search and the fronts work on integers and booleans and only compare
+floats, and the crowding kernels do the same subtractions and divisions as the
+NumPy code, summed in the same order, so there is no rounding to differ in; the
+tests compare them on seeded random inputs.
 
 Compiled code is cached beside this file when the directory is writable
-(``cache=True``), so a process pays the compilation (a few seconds) once per
-installation, not once per run.
+(``cache=True``), so a process pays the compilation (≈ 3 s) once per installation,
+not once per run.
 """
 
 from __future__ import annotations
@@ -18,17 +20,58 @@ import os
 
 import numpy as np
 
-AVAILABLE = False
-"""Whether the compiled kernels are in use (Numba importable and not switched off)."""
+KERNELS = ("_body_counts", "_front_ranks", "_copies_crowding", "_sorted_crowding")
+"""The functions below that are compiled (each also runs as plain Python, slowly, without Numba)."""
 
-if os.environ.get("MECHREC_NO_NUMBA", "") in ("", "0"):
+_compiled: dict = {}
+
+
+def available() -> bool:
+    """Whether the compiled kernels are in use: Numba importable and not switched off (decided once, on first use).
+
+    Numba is imported here, not with the package: it takes 0.3 s, which commands that
+    never reach a kernel (and ``import mechrec``) do not pay. The module attribute
+    ``AVAILABLE`` is the same answer.
+    """
+    g = globals()
+    if "AVAILABLE" not in g:
+        g["AVAILABLE"] = os.environ.get("MECHREC_NO_NUMBA", "") in ("", "0") and _compile()
+    return g["AVAILABLE"]
+
+
+def __getattr__(name):
+    if name == "AVAILABLE":
+        return available()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def kernel(name: str):
+    """The compiled form of kernel ``name`` (one of :data:`KERNELS`); only when :func:`available`."""
+    return _compiled[name]
+
+
+def _compile() -> bool:
+    """Compile the kernels with Numba (lazily: each on its first call); False when Numba cannot be imported."""
     try:
         import numba
-    except ImportError:  # the pure-NumPy code is used
-        numba = None
-    AVAILABLE = numba is not None
-else:
-    numba = None
+        from numba.extending import intrinsic
+    except Exception:  # not installed, or not importable beside this NumPy: the NumPy code is used
+        return False
+
+    @intrinsic
+    def _ctpop(typingctx, x):
+        """The CPU's population count of an int64 (LLVM ``ctpop``)."""
+
+        def codegen(context, builder, signature, args):
+            return builder.ctpop(args[0])
+
+        return numba.types.int64(numba.types.int64), codegen
+
+    global _popcount
+    _popcount = _ctpop  # the kernels read it when they are compiled; the plain-Python forms need Numba off
+    for name in KERNELS:
+        _compiled[name] = numba.njit(cache=True, nogil=True)(globals()[name])
+    return True
 
 
 def _swar_popcount(x):
@@ -329,42 +372,23 @@ def _sorted_crowding(f, rows, order, sorted_ranks, d):
             a = b
 
 
-if AVAILABLE:
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def _ctpop(typingctx, x):
-        """The CPU's population count of an int64 (LLVM ``ctpop``)."""
-
-        def codegen(context, builder, signature, args):
-            return builder.ctpop(args[0])
-
-        return numba.types.int64(numba.types.int64), codegen
-
-    _popcount = _ctpop
-    _body_counts = numba.njit(cache=True, nogil=True)(_body_counts)
-    _front_ranks = numba.njit(cache=True, nogil=True)(_front_ranks)
-    _copies_crowding = numba.njit(cache=True, nogil=True)(_copies_crowding)
-    _sorted_crowding = numba.njit(cache=True, nogil=True)(_sorted_crowding)
-
-
 def body_counts(edges: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Number of bodies ``(P,)`` and bodies at each joint ``(P, N)`` (int64) of graphs given by edge bits ``(P, E)``.
 
     Equals ``edge_bodies(edges, n).n_bodies`` and ``.counts``
-    (:func:`mechrec.model._genome.edge_bodies`): compiled when :data:`AVAILABLE`
+    (:func:`mechrec.model._genome.edge_bodies`): compiled when :func:`available`
     (4-10× faster on the study's graphs), ``edge_bodies`` itself otherwise.
     """
     from mechrec.model._genome import edge_bodies
 
-    if not AVAILABLE:
+    if not available():
         bodies = edge_bodies(edges, n)
         return bodies.n_bodies, bodies.counts
     if n > 62:
         raise ValueError("body_counts supports at most 62 joints")
     n_bodies = np.zeros(len(edges), np.int64)
     counts = np.zeros((len(edges), n), np.int64)
-    _body_counts(_packed_edges(edges), n, n_bodies, counts)
+    kernel("_body_counts")(_packed_edges(edges), n, n_bodies, counts)
     return n_bodies, counts
 
 
@@ -384,7 +408,7 @@ def front_ranks(f: np.ndarray, n_best: int, weight: np.ndarray) -> np.ndarray:
     :func:`mechrec.evolve._sorting.truncated_ranks` gives them when it peels. By
     bit sets of dominators (:func:`_front_ranks`): O(P² M / 64) word operations,
     faster than :func:`moocore.is_nondominated` front by front on the study's
-    5-D populations. Only with :data:`AVAILABLE` (the caller uses moocore otherwise).
+    5-D populations. Only when :func:`available` (the caller uses moocore otherwise).
     """
     f = np.ascontiguousarray(f, dtype=float)
     p = len(f)
@@ -392,5 +416,5 @@ def front_ranks(f: np.ndarray, n_best: int, weight: np.ndarray) -> np.ndarray:
     if p == 0:
         return ranks
     orders = np.ascontiguousarray(f.T).argsort(axis=1)
-    _front_ranks(f, orders, np.asarray(weight, dtype=np.int64), int(n_best), ranks)
+    kernel("_front_ranks")(f, orders, np.asarray(weight, dtype=np.int64), int(n_best), ranks)
     return ranks
