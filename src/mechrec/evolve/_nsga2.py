@@ -88,9 +88,9 @@ def _distinct_words(words: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def _distinct_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``np.unique(keys, return_index=True, return_inverse=True)`` of ``(P,)`` uint64, as ``(first, inverse, keys)``.
 
-    One unstable sort, with each key's first index the least index of its run (what
-    the stable sort ``np.unique`` needs for first indices gives): 25-30 % faster
-    on the study's populations, the same arrays.
+    One unstable sort; a key's first index is the least index in its run of equal
+    keys, which is what the stable sort of ``np.unique`` puts first: the same arrays,
+    25-30 % faster on the study's populations.
     """
     order = keys.argsort()
     sorted_keys = keys[order]

@@ -30,7 +30,8 @@ FIRST_FRONT_SHARE = 1 / 16
 The points needed then take about 15 fronts or more, and one :func:`moocore.pareto_rank`
 of all of them costs less than peeling them (on the study's populations of 5,000-8,000
 distinct points in 5-D, peeling up to 14 fronts with :func:`moocore.is_nondominated` took
-0-30 % less time than ranking them at once; at 20 fronts it took 7 % more).
+0-50 % less time than ranking them at once, the fewer fronts the less; at 20 fronts it
+took 7 % more).
 """
 
 
