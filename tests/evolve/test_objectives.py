@@ -76,3 +76,22 @@ def test_problem_rejects_bad_shapes():
         Problem.from_detections(np.ones(3), np.triu(np.ones((3, 3))), np.zeros((3, 2)), d_min=1)
     with pytest.raises(ValueError, match="expected"):
         Problem.from_detections(np.ones(3), np.ones((2, 2)), np.zeros((3, 2)), d_min=1)
+
+
+def test_used_means_of_bool_masks_equal_those_of_float_masks():
+    """The bool mask summed as bytes gives, bit for bit, the sums einsum gives of the bool (and the float) mask."""
+    from mechrec.evolve._objectives import _used_and_unused
+
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        n, p = int(rng.integers(1, 200)), int(rng.integers(1, 3000))
+        wide = rng.random((p, n + 7)) < rng.random()
+        mask = wide[:, 3:3 + n]  # a strided view, as the genomes' parts are
+        values = rng.normal(0.5, rng.random(), n)
+        got = _used_and_unused(mask, values)
+        used_sum = np.einsum("ij,j->i", mask, values)
+        assert np.einsum("ij,j->i", mask.view(np.uint8), values).tobytes() == used_sum.tobytes()
+        assert np.einsum("ij,j->i", mask.astype(float), values).tobytes() == used_sum.tobytes()
+        used = np.count_nonzero(mask, axis=1)
+        expected = np.where(used > 0, used_sum / np.maximum(used, 1), values.min())
+        assert got[0].tobytes() == expected.tobytes()

@@ -133,8 +133,10 @@ def _used_and_unused(mask: np.ndarray, values: np.ndarray,
     ``used`` is the number of set entries of each row, counted here when not given.
     """
     least = values.min() if values.size else 0.0
-    # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others.
-    used_sum = np.einsum("ij,j->i", mask, values) if mask.shape[1] else np.zeros(len(mask))
+    # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others. A bool mask
+    # goes in as its bytes (0/1 uint8): the same products and sums, 1.3-3x faster to cast than bool.
+    as_bytes = mask.view(np.uint8) if mask.dtype == bool else mask
+    used_sum = np.einsum("ij,j->i", as_bytes, values) if mask.shape[1] else np.zeros(len(mask))
     if used is None:
         used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used
