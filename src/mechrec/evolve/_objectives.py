@@ -30,8 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.model import edge_pairs
-from mechrec.model._genome import edge_bodies
+from mechrec.model import _compiled, edge_pairs
 
 OBJECTIVES = ("f1", "f2", "f3", "f4", "f5")
 SIGNS = np.array([-1.0, -1.0, 1.0, 1.0, -1.0])
@@ -90,8 +89,10 @@ def masked_edges(pop: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Joint bits ``(P, N)`` and edge bits masked by their joints ``(P, E)``."""
     rows, cols = edge_pairs(n)
     active = pop[:, :n]
-    pair_active = active[:, rows] & active[:, cols]
-    return active, pop[:, n:] & pair_active
+    edges = np.take(active, rows, axis=1)  # np.take: 20 % faster than fancy indexing at N = 20
+    edges &= np.take(active, cols, axis=1)
+    edges &= pop[:, n:]
+    return active, edges
 
 
 def constraints(pop: np.ndarray, problem: Problem) -> np.ndarray:
@@ -108,14 +109,13 @@ def _constraints(active: np.ndarray, edges: np.ndarray, problem: Problem) -> np.
     """
     n = problem.n
     rows, cols = edge_pairs(n)
-    bodies = edge_bodies(edges, n)
-    counts = bodies.counts
+    n_bodies, counts = _compiled.body_counts(edges, n)  # edge_bodies, compiled when Numba is installed
     on_body = counts > 0  # an edge's joints are active (edges are masked)
     grounded = counts == 1
     if problem.ground is not None:
         grounded |= on_body & problem.ground[None, :]
     frame = grounded.any(axis=1)
-    n_bodies = bodies.n_bodies + frame
+    n_bodies = n_bodies + frame
     connections = (counts + grounded).sum(axis=1) - on_body.sum(axis=1)
     out = np.empty((len(active), 4), dtype=bool)
     out[:, 0] = 3 * (n_bodies - 1) - 2 * connections == 1
@@ -133,8 +133,10 @@ def _used_and_unused(mask: np.ndarray, values: np.ndarray,
     ``used`` is the number of set entries of each row, counted here when not given.
     """
     least = values.min() if values.size else 0.0
-    # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others.
-    used_sum = np.einsum("ij,j->i", mask, values) if mask.shape[1] else np.zeros(len(mask))
+    # einsum, not ``@``: it sums each row alone, so a row's value does not depend on the others. A bool mask
+    # goes in as its bytes (0/1 uint8): the same products and sums, 1.3-3x faster to cast than bool.
+    as_bytes = mask.view(np.uint8) if mask.dtype == bool else mask
+    used_sum = np.einsum("ij,j->i", as_bytes, values) if mask.shape[1] else np.zeros(len(mask))
     if used is None:
         used = np.count_nonzero(mask, axis=1)
     unused = mask.shape[1] - used

@@ -1,7 +1,9 @@
 """Fast non-dominated sorting and crowding distance (Deb et al. 2002), vectorised.
 
 Ranks come from :mod:`moocore` (:func:`moocore.pareto_rank`, or front by front with
-:func:`moocore.is_nondominated` when only the first few fronts are needed). The
+:func:`moocore.is_nondominated` when only the first few fronts are needed), or with
+Numba installed from bit sets of dominators (:func:`mechrec.model._compiled.front_ranks`,
+the same fronts). The
 crowding distance is computed for all fronts and objectives at once: each
 objective's values are replaced by integer codes that sort alike
 (:func:`value_codes`), so (front, value) is one small integer and one radix sort
@@ -13,14 +15,23 @@ from __future__ import annotations
 
 import numpy as np
 
-PEEL_FRONTS = 8
+from mechrec.model import _compiled
+
+COMPILED_MAX_POINTS = 20_000
+""":func:`truncated_ranks` uses the compiled bit-set sort (:func:`mechrec.model._compiled.front_ranks`) up to this many
+points when Numba is installed: it holds P² bits (50 MB at the limit)."""
+
+PEEL_FRONTS = 16
 """:func:`truncated_ranks` peels at most this many fronts one by one before ranking the rest at once."""
 
-FIRST_FRONT_SHARE = 1 / 3.5
+FIRST_FRONT_SHARE = 1 / 16
 """:func:`truncated_ranks` ranks the rest at once when the first front fills less than this share of the points needed.
 
-The later fronts are lighter than the first, so the points needed then take
-about eight fronts or more: they are ranked in one call rather than peeled.
+The points needed then take about 15 fronts or more, and one :func:`moocore.pareto_rank`
+of all of them costs less than peeling them (on the study's populations of 5,000-8,000
+distinct points in 5-D, peeling up to 14 fronts with :func:`moocore.is_nondominated` took
+0-50 % less time than ranking them at once, the fewer fronts the less; at 20 fronts it
+took 7 % more).
 """
 
 
@@ -46,12 +57,17 @@ def truncated_ranks(f: np.ndarray, n_best: int, *, multiplicity: np.ndarray | No
     of ``n_best`` (and from the start when every point is needed). The
     points are handed to moocore sorted by the first objective, which makes its scan
     about twice as fast (a front does not depend on the order of the points).
+    With Numba installed, up to :data:`COMPILED_MAX_POINTS` points are ranked by
+    :func:`mechrec.model._compiled.front_ranks` instead (the same fronts, every point
+    beyond them at the cut + 1; 2.7× faster on the study's populations).
     """
     import moocore
 
     p = len(f)
-    ranks = np.zeros(p, dtype=np.int64)
     weight = np.ones(p, dtype=np.int64) if multiplicity is None else multiplicity
+    if _compiled.AVAILABLE and 0 < p <= COMPILED_MAX_POINTS:
+        return _compiled.front_ranks(f, n_best, weight)
+    ranks = np.zeros(p, dtype=np.int64)
     rest = np.argsort(f[:, 0]) if p else np.arange(0)  # kept in this order as fronts are peeled off
     filled = 0
     front = 0
@@ -144,6 +160,12 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
         by_code = np.argsort(_small(point_codes), axis=1, kind="stable")
         by_front = np.argsort(_small(ranks)[by_code], axis=1, kind="stable")
         order = np.take_along_axis(by_code, by_front, axis=1)
+    if _compiled.AVAILABLE:  # the rest, compiled: the same distances
+        by_point = np.empty((m, p))
+        _compiled.kernel("_sorted_crowding")(np.ascontiguousarray(f, dtype=float), np.asarray(rows, dtype=np.int64),
+                                             np.ascontiguousarray(order, dtype=np.int64),
+                                             sorted_ranks.astype(np.int64), by_point)
+        return _summed(by_point, ranks)
     # order[k]: the points by (front, objective k); as flat indices into (M, U) and (M, P)
     objective = np.arange(m)[:, None]
     fk = f.T.ravel()[(rows[order] + u * objective).ravel()].reshape(m, p)
@@ -157,13 +179,7 @@ def crowding_distance(f: np.ndarray, ranks: np.ndarray, *, codes: np.ndarray | N
     d[:, bounds] = boundary[:, front[bounds]]
     by_point = np.empty((m, p))
     by_point.ravel()[(order + p * objective).ravel()] = d.ravel()
-    out = by_point[0].copy()
-    for k in range(1, m):  # summed objective by objective, in order
-        out += by_point[k]
-    # Fronts of one point, or constant in every objective: treat as boundary.
-    single = np.bincount(ranks)[ranks] == 1
-    out[single] = np.inf
-    return out
+    return _summed(by_point, ranks)  # fronts of one point: inf, as a boundary
 
 
 def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -196,6 +212,11 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     width = int(codes.max()) + 1
     key = row_ranks * width + codes  # (M, R)
     order = np.argsort(_small(key), axis=1, kind="stable")
+    if _compiled.AVAILABLE:  # the loop below, compiled: the same distances
+        d = np.zeros((m, p))
+        _compiled.kernel("_copies_crowding")(np.ascontiguousarray(f, dtype=float),
+                                             np.asarray(row_ranks, dtype=np.int64), order, lowest, highest, copies, d)
+        return _summed(d, row_ranks[rows])
     objective = np.repeat(np.arange(m), r)
     row = order.ravel()
     sorted_key = key.ravel()[(order + r * np.arange(m)[:, None]).ravel()]
@@ -232,10 +253,14 @@ def crowding_of_copies(f: np.ndarray, row_ranks: np.ndarray, rows: np.ndarray) -
     d = np.zeros((m, p))
     d[group_objective, high] = np.where(single, alone, at_high)
     d[group_objective[~single], low[~single]] = at_low[~single]
+    return _summed(d, row_ranks[rows])
+
+
+def _summed(d: np.ndarray, ranks: np.ndarray) -> np.ndarray:
+    """Crowding distances ``(P,)``: the objectives' ``d`` ``(M, P)`` summed in order, inf on fronts of one point."""
     out = d[0].copy()
-    for k in range(1, m):  # summed objective by objective, in order
+    for k in range(1, len(d)):  # summed objective by objective, in order
         out += d[k]
-    ranks = row_ranks[rows]
     out[np.bincount(ranks)[ranks] == 1] = np.inf
     return out
 
