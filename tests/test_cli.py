@@ -27,3 +27,10 @@ def test_command_help_runs(name):
 def test_unknown_command_is_one_line_exit_2():
     proc = subprocess.run([sys.executable, "-m", "mechrec", "frobnicate"], capture_output=True, text=True)
     assert proc.returncode == 2 and "invalid choice" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_an_argument_holding_a_line_break_still_gives_a_one_line_error():
+    proc = subprocess.run([sys.executable, "-m", "mechrec", "analyze", "x.json", "--a\nb"], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "unrecognized arguments: --a\\nb" in proc.stderr

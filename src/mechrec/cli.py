@@ -36,7 +36,8 @@ LIMITS = ("Limits (checked before any work; beyond them exit 2): mechanisms of 1
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2, like every other bad input
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        one_line = message.replace("\r", "\\r").replace("\n", "\\n")  # an argument may hold a line break
+        self.exit(2, f"{self.prog}: error: {one_line}\n")
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
