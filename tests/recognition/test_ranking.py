@@ -48,7 +48,7 @@ def test_ground_evidence_prefers_the_hypothesis_whose_pivots_carry_ground_symbol
     sa, sb = likelihood_scores([a, b], q, conn, level_weight=0)
     assert np.isclose(sa, sb)  # the connections alone cannot tell them apart
     ga, gb = likelihood_scores([a, b], q, conn, g, level_weight=0)
-    assert np.isclose(ga - gb, 2 * 0.5 * (4.0 + 1.0) * 2)  # each joint +-0.5 * clip(g, -1, 4)
+    assert np.isclose(ga - gb, 2 * 0.5 * 4.0 * 4)  # four joints, each +-0.5 * clip(5, 4): symbols are drawn
     assert rerank([b, a], q, conn, g)[0].mechanism.ground == a.mechanism.ground
 
 
@@ -348,3 +348,15 @@ def test_a_missing_ground_symbol_is_weak_evidence_and_a_drawn_one_strong():
     assert GROUND_FLOOR == -1.0
     assert np.isclose(s_absent, s_faint)  # no symbol at pivot 0: no worse than a doubtful one
     assert np.isclose(s_drawn - s_faint, 0.5 * (4.0 - GROUND_FLOOR))  # a drawn symbol counts up to the clip
+
+
+def test_where_the_figure_draws_ground_symbols_a_pivot_without_one_counts_against_it():
+    from mechrec.recognition._ranking import symbols_drawn
+
+    q, conn = _evidence()
+    a = _cand([(0, 1), (1, 2), (2, 3)], [0, 1, 2, 3])  # pivots 0 and 3
+    drawn_elsewhere = np.array([-9.0, 0, 0, 0, 6.0, 0, 6.0])  # the dyad's pivots 4 and 6 carry symbols
+    faint_elsewhere = np.array([-1.0, 0, 0, 0, 6.0, 0, 6.0])
+    assert symbols_drawn(drawn_elsewhere) and not symbols_drawn(np.array([-9.0, 0, 0, 0, 6.0, 0, 0]))
+    s_absent, s_faint = (likelihood_scores([a], q, conn, g)[0] for g in (drawn_elsewhere, faint_elsewhere))
+    assert np.isclose(s_faint - s_absent, 0.5 * (4.0 - 1.0))  # -9 counts as -4 there, not as the floor

@@ -15,9 +15,9 @@ detection is a joint, capped at ``JOINT_CAP``. An edge's evidence is discounted 
 the geometric mean of its joints' probabilities, since the connection classifier's
 ``p`` assumes both are joints. Terms beside the likelihood:
 
-* a tempered ground term, half the ground-pivot log-odds (clipped to [−1, 4]:
-  :data:`GROUND_FLOOR`) for each ground joint of the hypothesis, minus it for each
-  moving joint;
+* a tempered ground term, half the ground-pivot log-odds (clipped to ±4, and
+  floored at :data:`GROUND_FLOOR` = −1 in a figure that draws no ground symbols) for
+  each ground joint of the hypothesis, minus it for each moving joint;
 * a prior of ``BODY_COST`` for each moving body (of two hypotheses the evidence
   scores alike, the simpler one), in :func:`likelihood_scores` and
   :func:`hypothesis_scores` but not the archive's :func:`genome_scores`;
@@ -92,9 +92,10 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     ground-pivot detector's log-odds, adds ``ground_weight * clip(g, ground_floor,
     ground_clip)`` for each of the candidate's ground joints and subtracts it for each
     of its moving joints (tempered: the detector's log-odds are over-confident on kinds
-    of drawing it was not trained on; floored at :data:`GROUND_FLOOR`, since most
-    figures draw no symbol at some or all of their pivots, so the absence of one is
-    weak evidence). ``frame_weight`` times :func:`frame_scores` credits the
+    of drawing it was not trained on). In a figure that draws no ground symbols
+    (fewer than two detections with positive log-odds, :func:`symbols_drawn`) the
+    log-odds are floored at ``ground_floor`` (:data:`GROUND_FLOOR`): there the
+    absence of a symbol at a pivot says little. ``frame_weight`` times :func:`frame_scores` credits the
     pairs of ground joints a drawn frame joins, and ``level_weight`` times
     :func:`drawn_frame_tilt` is charged to a hypothesis that reads one of the drawn
     bodies as the frame (:mod:`mechrec.recognition._frame`).
@@ -185,13 +186,23 @@ def _pair_probability(joint_probability, connection_strength) -> np.ndarray:
     return np.clip(np.asarray(connection_strength, float)[rows, cols] * np.sqrt(q[rows] * q[cols]), _EPS, 1 - _EPS)
 
 
+def symbols_drawn(ground_strength) -> bool:
+    """Whether the figure draws ground symbols: at least two of its detections (a frame
+    has two pivots) have positive ground-pivot log-odds. Where it does, a pivot
+    without one is evidence against a ground joint there, and the ground term uses
+    its full range (±``ground_clip``); where it does not, the floor applies."""
+    return int(np.count_nonzero(np.asarray(ground_strength, float) > 0)) >= 2
+
+
 def _prior_and_ground(n_bodies, active, on_frame, ground_strength, weight: float, clip: tuple[float, float],
                       body_cost: float):
     """The body prior and the tempered ground term of each hypothesis, (K,): ``-body_cost``
     a moving body, ``weight * clip(g, *clip)`` a ground joint and minus that a moving one."""
     out = -body_cost * np.asarray(n_bodies, float)
     if ground_strength is not None:
-        lg = weight * np.clip(np.asarray(ground_strength, float), *clip)
+        g = np.asarray(ground_strength, float)
+        low, high = clip if not symbols_drawn(g) else (-clip[1], clip[1])
+        lg = weight * np.clip(g, low, high)
         out = out + np.sum(np.where(on_frame, lg, -lg) * active, axis=1)
     return out
 
