@@ -13,9 +13,12 @@ from mechrec.model import first_match, load_annotation
 from mechrec.recognition import recognize_image
 
 REAL = Path(__file__).resolve().parents[2] / "data" / "real"
-RANK_1 = ["chebyshevlinkage-anim-b", "chebyshevlinkage-scheme", "exudyn-open-closed-loop-fourbar",
-          "hiroloquy-waterdrop-frame500", "pmksweb-click-fourbar",
-          "robincpc-fourbarinfo", "siliconwit-fourbar-space-120", "vlfourbar-grashof", "vlnongrashof-pos3"]
+RANK_1 = ["birglen-fourbar-gui-old", "chebyshevlinkage-anim-b", "chebyshevlinkage-scheme",
+          "exudyn-open-closed-loop-fourbar", "fourbarvis-screenshot", "hiroloquy-jansen-oneleg-000",
+          "modelica-planarloops", "moorepants-holonomic-four-bar-plot", "pmksweb-click-fourbar",
+          "robincpc-fourbarinfo", "siliconwit-fourbar-space-120", "siliconwit-fourbar-space-60",
+          "siliconwit-toggle-clamp", "vlfourbar-acccg", "vlfourbar-grashof", "vlfourbar-position",
+          "vlnongrashof-chebyshev", "vlnongrashof-pos3"]
 
 
 @pytest.mark.parametrize("stem", RANK_1)
