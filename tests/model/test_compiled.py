@@ -59,6 +59,11 @@ def test_front_ranks_equal_moocore_where_needed(seed):
         assert (ranks[~exact] == cut + 1).all()
 
 
+def _objectives(rng, n: int, seed: int) -> np.ndarray:
+    """``n`` random 5-objective rows: on a coarse grid (many ties) for most seeds, continuous for every third."""
+    return rng.integers(0, 1 + seed, size=(n, 5)).astype(float) / 7 if seed % 3 else rng.random((n, 5))
+
+
 @pytest.mark.skipif(not _compiled.AVAILABLE, reason="Numba not installed")
 @pytest.mark.parametrize("seed", range(10))
 def test_copies_crowding_equals_numpy(seed, monkeypatch):
@@ -67,7 +72,7 @@ def test_copies_crowding_equals_numpy(seed, monkeypatch):
 
     rng = np.random.default_rng(seed)
     r = int(rng.integers(1, 300))
-    f = rng.integers(0, 1 + seed, size=(r, 5)).astype(float) / 7 if seed % 3 else rng.random((r, 5))
+    f = _objectives(rng, r, seed)
     f[:, 4] = -rng.integers(0, 5, r) / 4
     row_ranks = rng.integers(0, 1 + seed % 4, r)
     rows = rng.permutation(np.r_[np.arange(r), rng.integers(0, r, int(rng.integers(0, 3 * r)))])
@@ -86,7 +91,7 @@ def test_sorted_crowding_equals_numpy(seed, monkeypatch):
 
     rng = np.random.default_rng(seed)
     u = int(rng.integers(1, 300))
-    f = rng.integers(0, 1 + seed, size=(u, 5)).astype(float) / 7 if seed % 3 else rng.random((u, 5))
+    f = _objectives(rng, u, seed)
     rows = rng.integers(0, u, int(rng.integers(1, 2 * u))) if seed % 2 else None
     p = u if rows is None else len(rows)
     ranks = rng.integers(0, 1 + seed % 5, p) if seed != 3 else np.arange(p)  # seed 3: every front one point

@@ -67,8 +67,10 @@ def _compile() -> bool:
 
         return numba.types.int64(numba.types.int64), codegen
 
-    global _popcount
+    global _popcount, _pivot, _run_end
     _popcount = _ctpop  # the kernels read it when they are compiled; the plain-Python forms need Numba off
+    _pivot = numba.njit(cache=True, nogil=True)(_pivot)  # helpers the kernels call, so compiled before them
+    _run_end = numba.njit(cache=True, nogil=True)(_run_end)
     for name in KERNELS:
         _compiled[name] = numba.njit(cache=True, nogil=True)(globals()[name])
     return True
@@ -86,6 +88,29 @@ def _swar_popcount(x):
 
 
 _popcount = _swar_popcount
+
+
+def _pivot(either, within, nbr):
+    """Tomita's pivot: the joint of the bit set ``either`` with most neighbours
+    (``nbr``, one bit set a joint) in the bit set ``within``; the lowest on ties."""
+    best, pivot = -1, 0
+    while either != 0:
+        low = either & -either
+        v = _popcount(low - 1)
+        c = _popcount(within & nbr[v])
+        if c > best:
+            best, pivot = c, v
+        either ^= low
+    return pivot
+
+
+def _run_end(f, order, k, t):
+    """End (exclusive) of the run of points, in ``order`` from position ``t``, that share
+    objective ``k``'s value ``f[order[t], k]``."""
+    u = t + 1
+    while u < len(order) and f[order[u], k] == f[order[t], k]:
+        u += 1
+    return u
 
 
 def _body_counts(words, n, n_bodies, counts):
@@ -135,16 +160,7 @@ def _body_counts(words, n, n_bodies, counts):
         clique[0] = 0
         cand[0] = root
         excl[0] = 0
-        best, pivot = -1, 0
-        either = root
-        while either != 0:
-            low = either & -either
-            v = _popcount(low - 1)
-            c = _popcount(root & nbr[v])
-            if c > best:
-                best, pivot = c, v
-            either ^= low
-        branch[0] = root & ~nbr[pivot]
+        branch[0] = root & ~nbr[_pivot(root, root, nbr)]
         while depth >= 0:
             b = branch[depth]
             if b == 0:
@@ -167,20 +183,11 @@ def _body_counts(words, n, n_bodies, counts):
                         counts[i, _popcount(bit - 1)] += 1
                         r ^= bit
                 continue
-            best, pivot = -1, 0
-            either = pc | xc
-            while either != 0:
-                low = either & -either
-                u = _popcount(low - 1)
-                c = _popcount(pc & nbr[u])
-                if c > best:
-                    best, pivot = c, u
-                either ^= low
             depth += 1
             clique[depth] = r
             cand[depth] = pc
             excl[depth] = xc
-            branch[depth] = pc & ~nbr[pivot]
+            branch[depth] = pc & ~nbr[_pivot(pc | xc, pc, nbr)]
 
 
 def _front_ranks(f, orders, weight, n_best, ranks):
@@ -208,10 +215,7 @@ def _front_ranks(f, orders, weight, n_best, ranks):
         largest = 0
         t = 0
         while t < p:
-            u = t + 1
-            value = f[order[t], k]
-            while u < p and f[order[u], k] == value:
-                u += 1
+            u = _run_end(f, order, k, t)
             largest = max(largest, u - t)
             for s in range(t, u):
                 q = order[s]
@@ -231,10 +235,7 @@ def _front_ranks(f, orders, weight, n_best, ranks):
     order = orders[tie_objective]
     t = 0
     while t < p:
-        u = t + 1
-        value = f[order[t], tie_objective]
-        while u < p and f[order[u], tie_objective] == value:
-            u += 1
+        u = _run_end(f, order, tie_objective, t)
         for s in range(t, u):
             q = order[s]
             for s2 in range(t, u):
