@@ -69,7 +69,7 @@ def _compile() -> bool:
 
     global _popcount, _pivot, _run_end
     _popcount = _ctpop  # the kernels read it when they are compiled; the plain-Python forms need Numba off
-    _pivot = numba.njit(cache=True, nogil=True)(_pivot)  # helpers the kernels call, so compiled before them
+    _pivot = numba.njit(cache=True, nogil=True)(_pivot)  # functions the kernels call, so compiled before them
     _run_end = numba.njit(cache=True, nogil=True)(_run_end)
     for name in KERNELS:
         _compiled[name] = numba.njit(cache=True, nogil=True)(globals()[name])
