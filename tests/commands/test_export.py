@@ -54,3 +54,20 @@ def test_bad_scale_and_input_protection(tmp_path, capsys):
     assert main(["export", str(path), "--format", "svg", "--out", str(path)]) == 2
     assert "will not write over it" in capsys.readouterr().err
     assert path.read_text() == before
+
+
+@pytest.mark.parametrize("command", [["export", "--format", "svg"], ["simulate", "--steps", "4"]])
+def test_the_image_an_annotation_describes_is_never_written_over(tmp_path, capsys, command):
+    mech = get_topology("four-bar").mechanism(rng=2)
+    path = tmp_path / "fig.json"
+    save_annotation(path, Annotation(mech, image="fig.png", width=800, height=600))
+    image = tmp_path / "fig.png"
+    image.write_bytes(b"\x89PNG not really")
+    out = image if command[0] == "export" else tmp_path / "fig.gif"
+    if command[0] == "simulate":
+        out.write_bytes(b"GIF89a not really")
+        save_annotation(path, Annotation(mech, image="fig.gif", width=800, height=600))
+    before = out.read_bytes()
+    assert main([command[0], str(path), *command[1:], "--out", str(out)]) == 2
+    assert "will not write over it" in capsys.readouterr().err
+    assert out.read_bytes() == before

@@ -12,7 +12,7 @@ the origin. Formats:
   svg        vector drawing
   pmks       the PMKS/Pyslvs expression M[J[R, P[x, y], L[ground, link_0]], ...]
 
-The result goes to --out PATH (overwritten if it exists, never the input file)
+The result goes to --out PATH (overwritten if it exists, never the input file or its image)
 or to stdout (also with --out -). --scale is a finite number in (0, 1e6].
 """
 
@@ -40,11 +40,14 @@ def configure(p):
 
 def run(args) -> int:
     from mechrec.model import load_mechanism
+    from mechrec.model._load import image_path
     from mechrec.outputs import STDOUT, check_target, write_text
 
     file = Path(args.file)
     out = check_target(args.out, inputs=[file], stdout=True) if args.out is not None else STDOUT
-    mech, _ = load_mechanism(file, candidate=args.candidate)
+    mech, doc = load_mechanism(file, candidate=args.candidate)
+    if out != STDOUT:  # nor the image the file describes
+        check_target(out, inputs=[file, image_path(file, doc)], stdout=True)
     text = export_text(mech, args.format, scale=args.scale, driver=args.driver, name=file)
     write_text(out, text)
     if out != STDOUT:

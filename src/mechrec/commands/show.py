@@ -39,7 +39,7 @@ def _sheet_pixels(n: int, cols: int, cell: int) -> int:
 
 
 def _images(files) -> list:
-    from mechrec.synth._show import image_path
+    from mechrec.model._load import image_path
 
     return [image_path(f) for f in files]
 

@@ -75,6 +75,7 @@ def run(args) -> int:
     from mechrec.mechanics import NotMovableError, parse_driver, simulate
     from mechrec.mechanics._output import format_summary, motion_csv, motion_html, motion_to_dict
     from mechrec.model import load_mechanism, write_json
+    from mechrec.model._load import image_path
     from mechrec.outputs import STDOUT, check_target, staged, write_text
 
     file = Path(args.file)
@@ -87,6 +88,8 @@ def run(args) -> int:
         raise InputError(f"an animation of {args.steps} frames of {args.size} px is too large; keep "
                          f"steps x size x size within {MAX_ANIMATION_PIXELS:.0e} (fewer --steps or a smaller --size)")
     mech, doc = load_mechanism(file, candidate=args.candidate)
+    if out is not None and out != STDOUT:  # nor the image the file describes
+        check_target(out, inputs=[file, image_path(file, doc)], suffixes=SUFFIXES, stdout=True)
     try:
         driver = parse_driver(mech, args.driver) if args.driver is not None else None
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

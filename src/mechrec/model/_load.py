@@ -7,6 +7,8 @@ builds on the annotation model (:mod:`mechrec.model._io`), which imports nothing
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from mechrec.errors import InputError
 from mechrec.model._io import Annotation, Recognition, annotation_from_dict, read_json, recognition_from_dict
 from mechrec.model._labelme import is_labelme, labelme_to_annotation
@@ -32,3 +34,14 @@ def load_mechanism(path, *, candidate: int = 1) -> tuple[Mechanism, Annotation |
         return rec.candidates[candidate - 1].mechanism, rec
     ann = annotation_from_dict(data, path=path)
     return ann.mechanism, ann
+
+
+def image_path(path, doc=None) -> Path | None:
+    """The image file the annotation (or recognition result) at ``path`` describes,
+    looked up next to it; None when there is none. ``doc`` is the parsed file, if read."""
+    path = Path(path)
+    if doc is None:
+        _, doc = load_mechanism(path)
+    name = getattr(doc, "image", None)
+    candidates = ([path.parent / name] if name else []) + [path.with_suffix(".png"), path.with_suffix(".jpg")]
+    return next((p for p in candidates if p.is_file()), None)

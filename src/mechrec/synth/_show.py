@@ -13,21 +13,11 @@ from PIL import Image, ImageDraw
 
 from mechrec.errors import InputError
 from mechrec.model import Mechanism, load_mechanism
+from mechrec.model._load import image_path
 from mechrec.synth._draw import font
 
 _BODY_COLOURS = ((230, 25, 75), (60, 180, 75), (0, 130, 200), (245, 130, 48), (145, 30, 180), (70, 200, 200),
                  (240, 50, 230), (128, 128, 0), (0, 0, 128), (170, 110, 40))
-
-
-def image_path(path, doc=None) -> Path | None:
-    """The image file the annotation (or recognition result) at ``path`` describes,
-    looked up next to it; None when there is none. ``doc`` is the parsed file, if read."""
-    path = Path(path)
-    if doc is None:
-        _, doc = load_mechanism(path)
-    name = getattr(doc, "image", None)
-    candidates = ([path.parent / name] if name else []) + [path.with_suffix(".png"), path.with_suffix(".jpg")]
-    return next((p for p in candidates if p.is_file()), None)
 
 
 def image_of(path) -> tuple[Image.Image, Mechanism, object]:
