@@ -113,7 +113,7 @@ def likelihood_scores(candidates, joint_probability, connection_strength, ground
     out = genome_scores(genomes, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight,
                         frame=frame)
     if frame_weight:
-        out = out + frame_weight * frame_scores(genomes, on_frame, joint_probability, connection_strength)
+        out = out + frame_weight * frame_scores(frame, joint_probability, connection_strength)
     if level_weight and frame is not None:
         out = out - level_weight * drawn_frame_tilt(candidates, frame, n)
     return out + _prior_and_ground(np.array([len(c.mechanism.bodies) for c in candidates], float), genomes[:, :n],
@@ -140,13 +140,10 @@ def frame_pairs(genomes, on_frame, joint_probability, connection_strength) -> np
     return fr[:, rows] & fr[:, cols] & ~g[:, n:] & likely[None, :]
 
 
-def frame_scores(genomes, on_frame, joint_probability, connection_strength) -> np.ndarray:
-    """Evidence of the pairs of ground joints that the frame joins, (K,): the logit of
-    each pair of :func:`frame_pairs`, as if it were an edge."""
-    pairs = frame_pairs(genomes, on_frame, joint_probability, connection_strength)
-    if not pairs.shape[1]:
-        return np.zeros(len(pairs))
-    return pairs.astype(float) @ _logit(_pair_probability(joint_probability, connection_strength))
+def frame_scores(pairs, joint_probability, connection_strength) -> np.ndarray:
+    """Evidence of a drawn frame, (K,): the logit of each of its ``pairs`` (K, E) bool
+    (:func:`frame_pairs`), as if it were an edge."""
+    return np.asarray(pairs, bool).astype(float) @ _logit(_pair_probability(joint_probability, connection_strength))
 
 
 def drawn_frame_tilt(candidates, frame, n: int) -> np.ndarray:
@@ -164,10 +161,10 @@ def drawn_frame_tilt(candidates, frame, n: int) -> np.ndarray:
 
     frame = np.atleast_2d(np.asarray(frame, bool))
     out = np.zeros(len(candidates))
+    rows, cols = edge_pairs(n)
     for k, cand in enumerate(candidates):
         if not frame[k].any():
             continue
-        rows, cols = edge_pairs(n)
         det = np.unique(np.r_[rows[frame[k]], cols[frame[k]]])
         local = [cand.detection_indices.index(d) for d in det]
         xy = np.asarray(cand.mechanism.positions, float)[local]
@@ -232,7 +229,7 @@ def hypothesis_scores(genomes, joint_probability, connection_strength, ground_st
     out = genome_scores(g, joint_probability, connection_strength, groups=groups, mark_weight=mark_weight,
                         frame=frame)
     if frame_weight:
-        out = out + frame_weight * frame_scores(g, on_frame, joint_probability, connection_strength)
+        out = out + frame_weight * frame_scores(frame, joint_probability, connection_strength)
     return out + _prior_and_ground(bodies.n_bodies, active, on_frame, ground_strength, ground_weight,
                                    (ground_floor, ground_clip),
                                    body_cost)
