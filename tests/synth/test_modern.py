@@ -145,17 +145,13 @@ def test_default_mix_writes_the_same_files_as_before():
 
 @pytest.mark.parametrize("glyph", ["filled-dots", "concentric-rings", "hollow-rings"])
 def test_modern_pins_are_centred_on_the_annotated_joints(glyph):
-    from tests.synth.test_render import locate_pin
+    from tests.synth.test_render import pin_errors
 
     errors = []
     for seed, top in enumerate(("four-bar", "watt-ternary-ground")):
         img, ann = render(_mech(top, 2), style="modern", rng=seed, width=W, height=H, topology=top,
                           conventions=[glyph, "line-schematic"], clutter=False, effects=False)
-        gray = img.mean(axis=2) / 255.0
-        r = ann.extra["pin_radius"]
-        for j in ann.mechanism.joints:
-            fx, fy = locate_pin(gray, j.x, j.y, r)
-            errors.append(np.hypot(fx - j.x, fy - j.y))
+        errors += pin_errors(img, ann)
     errors = np.array(errors)
     assert np.median(errors) <= 0.25
     assert errors.max() <= 0.5

@@ -32,17 +32,20 @@ def locate_pin(gray, x, y, r, *, search=1.0, step=0.25):
     return cx[k], cy[k]
 
 
+def pin_errors(img, ann) -> list[float]:
+    """Distance (px) from each annotated joint of a render to the centre of the pin drawn there."""
+    gray = img.mean(axis=2) / 255.0
+    r = ann.extra["pin_radius"]
+    return [float(np.hypot(*(np.subtract(locate_pin(gray, j.x, j.y, r), (j.x, j.y))))) for j in ann.mechanism.joints]
+
+
 @pytest.mark.parametrize("style", STYLES)
 def test_pins_are_drawn_exactly_at_the_annotated_joints(style):
     errors = []
     for seed, top in enumerate(TOPS):
         img, ann = render_example(top, style=style, rng=100 + seed, width=640, height=480)
         assert instantaneous_mobility(ann.mechanism) == 1
-        gray = img.mean(axis=2) / 255.0
-        r = ann.extra["pin_radius"]
-        for j in ann.mechanism.joints:
-            fx, fy = locate_pin(gray, j.x, j.y, r)
-            errors.append(np.hypot(fx - j.x, fy - j.y))
+        errors += pin_errors(img, ann)
     errors = np.array(errors)
     # Print effects (rotation, blur, JPEG) move the found centre by a fraction of a pixel.
     assert np.median(errors) <= 0.3
