@@ -4,13 +4,19 @@ import numpy as np
 import pytest
 from scipy.ndimage import map_coordinates
 
+from mechrec.model import _compiled
 from mechrec.vision._bilinear import CHUNK, bilinear
+
+PATHS = ["numpy", pytest.param("compiled", marks=pytest.mark.skipif(not _compiled.available(),
+                                                                  reason="Numba not installed"))]
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @pytest.mark.parametrize("shape", [(60, 80), (7, 5), (1, 9), (2, 2)])
 @pytest.mark.parametrize(("mode", "cval"), [("constant", 1.0), ("nearest", 0.0), ("constant", -10.0)])
-def test_bilinear_equals_map_coordinates_inside_on_and_beyond_the_border(dtype, shape, mode, cval):
+@pytest.mark.parametrize("path", PATHS)
+def test_bilinear_equals_map_coordinates_inside_on_and_beyond_the_border(dtype, shape, mode, cval, path, monkeypatch):
+    monkeypatch.setattr(_compiled, "AVAILABLE", path == "compiled")
     rng = np.random.default_rng(0)
     image = (rng.random(shape) * 2 - 0.5).astype(dtype)
     h, w = shape

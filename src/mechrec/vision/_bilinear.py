@@ -46,6 +46,14 @@ def bilinear(image: np.ndarray, ys: np.ndarray, xs: np.ndarray, *, mode: str = "
     h, w = image.shape
     out = np.empty(len(ys), image.dtype)
     flat = image.ravel()
+    from mechrec.vision import _compiled
+
+    if _compiled.available():  # the same arithmetic point by point, compiled: no temporaries
+        edge = np.zeros(len(ys), dtype=bool)
+        _compiled.kernel("_bilinear_inside")(flat, h, w, ys, xs, out, edge)
+        if edge.any():
+            out[edge] = map_coordinates(image, [ys[edge], xs[edge]], order=1, mode=mode, cval=cval)
+        return out
     for s in range(0, len(ys), CHUNK):
         y, x = ys[s : s + CHUNK], xs[s : s + CHUNK]
         fy, fx = np.floor(y), np.floor(x)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from mechrec.synth import STYLES, render_example
-from mechrec.vision import ink_gray
+from mechrec.vision import _compiled, ink_gray
 from mechrec.vision.links._connections import ConnectionSettings, connection_strengths, geodesic_times, line_coverage
 
 
@@ -85,3 +85,49 @@ def test_the_rim_search_stops_early_with_each_rims_least_time_of_the_full_map():
     for ys, xs in rims:
         assert np.min(early[ys, xs]) == np.min(full[ys, xs])
     assert np.isinf(early).any()  # it stopped before settling the whole map
+
+
+@pytest.mark.skipif(not _compiled.available(), reason="Numba not installed")
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_rim_search_settles_the_same_costs_as_mcp_geometric(seed):
+    """Every pixel it settles has MCP_Geometric's full-map cost bit for bit, each rim its least, and it stops early."""
+    from skimage.graph import MCP_Geometric
+
+    from mechrec.vision._compiled import rim_times
+
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(8, 60)), int(rng.integers(8, 60))
+    cost = rng.random((h, w)) ** 3
+    cost[rng.random((h, w)) < 0.2] = 0.0  # free discs: ties of cost 0
+    if seed % 2:
+        cost = np.round(cost * 4) / 4  # many equal path costs
+    start = (int(rng.integers(h)), int(rng.integers(w)))
+    rims = [(rng.integers(0, h, 3), rng.integers(0, w, 3)) for _ in range(3)] + [(np.zeros(0, int), np.zeros(0, int))]
+    rims[1] = (np.r_[rims[1][0], rims[0][0][:1]], np.r_[rims[1][1], rims[0][1][:1]])  # a pixel on two rims
+    full, _ = MCP_Geometric(cost, fully_connected=True).find_costs([start])
+    early = rim_times(cost, start, rims)
+    settled = np.isfinite(early)
+    assert early[start] == 0.0
+    np.testing.assert_array_equal(early[settled], full[settled])
+    for ys, xs in rims[:3]:
+        assert np.min(early[ys, xs]) == np.min(full[ys, xs])
+
+
+@pytest.mark.skipif(not _compiled.available(), reason="Numba not installed")
+def test_geodesic_times_compiled_and_in_skimage_are_the_same(monkeypatch):
+    from mechrec.model import _compiled as model_compiled
+
+    rng = np.random.default_rng(7)
+    gray = np.ones((120, 160), np.float32)
+    xy = rng.uniform(10, 150, size=(6, 2)) * [1, 0.75]
+    for a, b in [(0, 1), (1, 2), (2, 3), (0, 4)]:  # strokes between some of them
+        t = np.linspace(0, 1, 200)[:, None]
+        line = (xy[a] + t * (xy[b] - xy[a])).round().astype(int)
+        gray[line[:, 1], line[:, 0]] = 0.05
+    gray += rng.normal(0, 0.05, gray.shape).astype(np.float32)
+    strength = rng.random(6)
+    compiled = geodesic_times(gray, xy, strength, 4.0)
+    monkeypatch.setattr(model_compiled, "AVAILABLE", False)
+    plain = geodesic_times(gray, xy, strength, 4.0)
+    assert compiled.tobytes() == plain.tobytes()
+    assert 0 < compiled[0, 1] < compiled[0, 2] <= 1  # a stroke is cheaper than paper: the test can tell them apart

@@ -154,6 +154,26 @@ class _RimSearch(MCP_Geometric):
         return 0
 
 
+def _rim_times(roi: np.ndarray, start: tuple[int, int], rims: list) -> np.ndarray:
+    """Least cumulative costs from ``start`` over ``roi``, as far as every rim needs (inf beyond).
+
+    Compiled (:func:`mechrec.vision._compiled.rim_times`, 5-10x faster: no Python call
+    per settled pixel) when Numba is in use, ``_RimSearch`` otherwise; the same values.
+    """
+    from mechrec.vision import _compiled
+
+    if _compiled.available():
+        return _compiled.rim_times(roi, start, rims)
+    mcp = _RimSearch(roi, fully_connected=True)
+    mcp.rim_of = {}
+    for k, (ys, xs) in enumerate(rims):
+        for flat in (ys + xs * roi.shape[0]).tolist():
+            mcp.rim_of.setdefault(flat, []).append(k)
+    mcp.waiting = {k for k, (ys, _) in enumerate(rims) if len(ys)}
+    times, _ = mcp.find_costs([start])
+    return times
+
+
 def geodesic_times(
     gray: np.ndarray,
     xy: np.ndarray,
@@ -203,13 +223,7 @@ def geodesic_times(
             ys, xs = np.nonzero(m & ((yy - cy) ** 2 + (xx - cx) ** 2 > rd[j] ** 2))
             rims.append((ys + sl[0].start, xs + sl[1].start))
         dist = np.hypot(*(pts[partners] - pts[i]).T) - rd[i] - rd[partners]
-        mcp = _RimSearch(roi, fully_connected=True)
-        mcp.rim_of = {}
-        for k, (ys, xs) in enumerate(rims):
-            for flat in (ys + xs * roi.shape[0]).tolist():
-                mcp.rim_of.setdefault(flat, []).append(k)
-        mcp.waiting = {k for k, (ys, _) in enumerate(rims) if len(ys)}
-        times, _ = mcp.find_costs([start])
+        times = _rim_times(roi, start, rims)
         for j, (ys, xs), d in zip(partners, rims, dist, strict=True):
             t = float(np.min(times[ys, xs])) if len(ys) else np.inf
             tau[i, j] = tau[j, i] = 0.0 if d <= 1.0 else min(t / d, 1.0)
