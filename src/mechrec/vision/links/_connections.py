@@ -157,7 +157,7 @@ class _RimSearch(MCP_Geometric):
 def _rim_times(roi: np.ndarray, start: tuple[int, int], rims: list) -> np.ndarray:
     """Least cumulative costs from ``start`` over ``roi``, as far as every rim needs (inf beyond).
 
-    Compiled (:func:`mechrec.vision._compiled.rim_times`, 5-10x faster: no Python call
+    Compiled (:func:`mechrec.vision._compiled.rim_times`: no Python call
     per settled pixel) when Numba is in use, ``_RimSearch`` otherwise; the same values.
     """
     from mechrec.vision import _compiled
