@@ -38,3 +38,17 @@ def test_the_lazy_names_of_the_package_are_the_models():
     assert mechrec.Mechanism is Mechanism
     with pytest.raises(AttributeError):
         mechrec.no_such_name  # noqa: B018
+
+
+@pytest.mark.parametrize(("command", "env", "numba"), [
+    ("recognize", {}, False), ("detect", {}, False), ("recognize", {"MECHREC_NO_NUMBA": "0"}, True)])
+def test_one_figure_commands_leave_numba_unloaded_unless_asked(command, env, numba, tmp_path, monkeypatch):
+    """Loading the compiled kernels costs one figure more than they save; ``MECHREC_NO_NUMBA=0`` still asks for them."""
+    pytest.importorskip("numba")
+    for k, v in {"MECHREC_NO_NUMBA": "", **env}.items():
+        monkeypatch.setenv(k, v)
+    figure = Path(__file__).resolve().parents[1] / "examples" / "four-bar.png"
+    code = (f"import contextlib, io\nfrom mechrec.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    main([{command!r}, {str(figure)!r}, '--json', {str(tmp_path / 'out.json')!r}])")
+    assert ("numba" in _loaded(code)) == numba
+    assert json.loads((tmp_path / "out.json").read_text())

@@ -41,6 +41,9 @@ def run(args) -> int:
     from mechrec.recognition import RecognitionSettings
 
     check_image_file(args.image)
+    from mechrec.model import _compiled
+
+    _compiled.prefer_plain()  # one figure: loading the compiled kernels costs more than they save
     image, (w, h) = load_image_scaled(args.image, max_side=RecognitionSettings.max_side)
     model = load_detector(args.model) if args.model else default_model()
     shown, heat = detect(image, model, return_heat=True)

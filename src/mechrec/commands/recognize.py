@@ -55,6 +55,9 @@ def run(args) -> int:
     if args.out_dir or len(args.image) > 1 or not Path(args.image[0]).exists():
         return run_batch(args)
     args.image = args.image[0]
+    from mechrec.model import _compiled
+
+    _compiled.prefer_plain()  # one figure: loading the compiled kernels costs more than they save
     if args.json:
         check_target(args.json, inputs=[args.image], stdout=True)
     if args.overlay:

@@ -3,7 +3,8 @@
 Installed with the ``fast`` extra (``pip install mechrec[fast]``); without Numba,
 or with the environment variable ``MECHREC_NO_NUMBA`` set to a non-empty value
 other than ``0``, :func:`available` (and ``AVAILABLE``) is False and the callers use
-their NumPy code. Every kernel returns exactly what its NumPy counterpart returns:
+their NumPy code; so it is in a process that called :func:`prefer_plain` (a command
+on one figure) unless ``MECHREC_NO_NUMBA`` is ``0``. Every kernel returns exactly what its NumPy counterpart returns:
 the clique search and the fronts work on integers and booleans and only compare
 floats, and the crowding kernels do the same subtractions and divisions as the
 NumPy code, summed in the same order, so there is no rounding to differ in; the
@@ -37,6 +38,19 @@ def available() -> bool:
     if "AVAILABLE" not in g:
         g["AVAILABLE"] = os.environ.get("MECHREC_NO_NUMBA", "") in ("", "0") and _compile()
     return g["AVAILABLE"]
+
+
+def prefer_plain() -> None:
+    """Use the NumPy code in this process, unless ``MECHREC_NO_NUMBA=0`` asks for the kernels (or they are in use).
+
+    For commands that recognise one figure: importing Numba and loading the cached
+    kernels costs a process more than they save on one figure
+    (``benchmarks/RESULTS.md``); a batch, a study or the web server keeps them.
+    The results are the same either way.
+    """
+    g = globals()
+    if "AVAILABLE" not in g and os.environ.get("MECHREC_NO_NUMBA") != "0":
+        g["AVAILABLE"] = False
 
 
 def __getattr__(name):
