@@ -50,5 +50,7 @@ def test_one_figure_commands_leave_numba_unloaded_unless_asked(command, env, num
     figure = Path(__file__).resolve().parents[1] / "examples" / "four-bar.png"
     code = (f"import contextlib, io\nfrom mechrec.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
             f"    main([{command!r}, {str(figure)!r}, '--json', {str(tmp_path / 'out.json')!r}])")
-    assert ("numba" in _loaded(code)) == numba
+    loaded = _loaded(code)
+    assert ("numba" in loaded) == numba
+    assert not {"networkx", "scipy.sparse.csgraph", "matplotlib", "sklearn"} & loaded  # not on one figure's path
     assert json.loads((tmp_path / "out.json").read_text())

@@ -119,3 +119,18 @@ def test_to_mechanism_keeps_ground_flags_and_positions():
     assert mech.joints[0] == Joint(0.0, 0.0, True)
     assert mech.bodies == ((0, 1), (1, 2), (2, 3))
     assert isinstance(mech, Mechanism)
+
+
+def test_to_mechanism_finds_the_bodies_networkx_finds():
+    """Its cliques come from edge_bodies; they are bodies_from_edges' (networkx) on random genomes."""
+    from mechrec.model import bodies_from_edges
+
+    rng = np.random.default_rng(8)
+    for trial in range(200):
+        n = int(rng.integers(2, 13))
+        g = rng.random(genome_length(n)) < (0.3 + 0.5 * (trial % 3) / 2)
+        mech, idx = to_mechanism(g, rng.uniform(0, 500, size=(n, 2)))
+        _, adj = decode(g[None], n)
+        sub = adj[0][np.ix_(idx, idx)]
+        r, c = np.nonzero(np.triu(sub, 1))
+        assert mech.bodies == bodies_from_edges(zip(r, c, strict=True), len(idx))

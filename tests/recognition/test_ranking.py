@@ -360,3 +360,17 @@ def test_where_the_figure_draws_ground_symbols_a_pivot_without_one_counts_agains
     assert symbols_drawn(drawn_elsewhere) and not symbols_drawn(np.array([-9.0, 0, 0, 0, 6.0, 0, 0]))
     s_absent, s_faint = (likelihood_scores([a], q, conn, g)[0] for g in (drawn_elsewhere, faint_elsewhere))
     assert np.isclose(s_faint - s_absent, 0.5 * (4.0 - 1.0))  # -9 counts as -4 there, not as the floor
+
+
+def test_detection_groups_are_scipys_connected_components_numbered_alike():
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(0)
+    for trial in range(300):
+        n = int(rng.integers(1, 16))
+        conn = rng.random((n, n))
+        if trial % 2:
+            conn = (conn + conn.T) / 2  # symmetric, as the pipeline's; the others are read as undirected too
+        expected = connected_components(conn >= 0.8, directed=False)[1]
+        assert detection_groups(conn, 0.8).tolist() == expected.tolist()
+    assert detection_groups(np.zeros((0, 0))).shape == (0,)

@@ -308,6 +308,11 @@ def to_mechanism(genome: np.ndarray, positions, *, ground=None) -> tuple[Mechani
     pos = np.asarray(positions, dtype=float)
     flags = np.zeros(len(pos), bool) if ground is None else np.asarray(ground, bool)
     sub = adj[np.ix_(idx, idx)]
-    r, c = np.nonzero(np.triu(sub, 1))
     joints = [Joint(float(pos[i, 0]), float(pos[i, 1]), bool(flags[i])) for i in idx]
-    return Mechanism(tuple(joints), bodies_from_edges(zip(r, c, strict=True), len(idx))), idx
+    if len(idx) > 62:  # beyond one word of bits
+        r, c = np.nonzero(np.triu(sub, 1))
+        return Mechanism(tuple(joints), bodies_from_edges(zip(r, c, strict=True), len(idx))), idx
+    rows, cols = edge_pairs(len(idx))
+    masks = edge_bodies(sub[None, rows, cols], len(idx)).mask  # the same cliques, without networkx
+    bodies = [tuple(int(j) for j in range(len(idx)) if (int(m) >> j) & 1) for m in masks]
+    return Mechanism(tuple(joints), bodies), idx

@@ -11,9 +11,12 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from itertools import combinations, islice
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,8 @@ class Mechanism:
 
     def graph(self) -> nx.Graph:
         """Edge graph: nodes are joints (with ``pos`` and ``ground``), edges share a body."""
+        import networkx as nx  # imported where used: it costs a command's start 0.2 s
+
         g = nx.Graph()
         for i, j in enumerate(self.joints):
             g.add_node(i, pos=(j.x, j.y), ground=bool(self.ground_mask()[i]))
@@ -114,6 +119,8 @@ class Mechanism:
         ``("frame",)``; each carries a ``kind`` attribute used for isomorphism.
         Joints on no body are left out: they are not part of the mechanism.
         """
+        import networkx as nx
+
         g = nx.Graph()
         counts = self.body_counts()
         for k, body in enumerate(self.bodies):
@@ -141,6 +148,8 @@ def bodies_from_edges(edges: Iterable[tuple[int, int]], n_joints: int | None = N
     A graph can have exponentially many maximal cliques; with ``limit``, a
     ValueError is raised as soon as there are more bodies than that.
     """
+    import networkx as nx
+
     g = nx.Graph()
     if n_joints is not None:
         g.add_nodes_from(range(n_joints))
@@ -176,6 +185,8 @@ def same_hypothesis(a: Mechanism, b: Mechanism) -> bool:
 
 def same_topology(a: Mechanism, b: Mechanism) -> bool:
     """Body–joint incidence graphs (frame included) are isomorphic."""
+    import networkx as nx
+
     ga, gb = a.incidence_graph(), b.incidence_graph()
     if (ga.number_of_nodes(), ga.number_of_edges()) != (gb.number_of_nodes(), gb.number_of_edges()):
         return False

@@ -17,11 +17,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cache
 from itertools import combinations
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 
 from mechrec.model._mechanism import Joint, Mechanism
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 
 def _dof(n_links: int, n_joints: int) -> int:
@@ -30,6 +33,8 @@ def _dof(n_links: int, n_joints: int) -> int:
 
 def is_proper_chain(g: nx.Graph) -> bool:
     """Mobility 1, connected, and no sub-chain that is a structure (DOF <= 0)."""
+    import networkx as nx
+
     n = g.number_of_nodes()
     if _dof(n, g.number_of_edges()) != 1 or not nx.is_connected(g):
         return False
@@ -49,6 +54,8 @@ def enumerate_chains(n_links: int) -> tuple[nx.Graph, ...]:
     ``n_links - 1`` vertices, which networkx's graph atlas (all graphs up to seven
     vertices) holds. So each chain is an atlas graph plus one vertex of degree two.
     """
+    import networkx as nx
+
     if n_links not in (4, 6, 8):
         raise ValueError("one-DOF chains with simple revolute joints have 4, 6 or 8 links here")
     n_joints = (3 * (n_links - 1) - 1) // 2
@@ -77,6 +84,8 @@ def _chain_key(g: nx.Graph):
 
 def frame_choices(chain: nx.Graph) -> list[int]:
     """One link per orbit of the chain's automorphism group: the distinct inversions."""
+    import networkx as nx
+
     orbits: list[set[int]] = []
     autos = list(nx.algorithms.isomorphism.GraphMatcher(chain, chain).isomorphisms_iter())
     for v in sorted(chain.nodes):
@@ -100,6 +109,8 @@ class Topology:
 
     @property
     def chain(self) -> nx.Graph:
+        import networkx as nx
+
         g = nx.Graph()
         g.add_nodes_from(range(self.n_links))
         g.add_edges_from(self.joints)

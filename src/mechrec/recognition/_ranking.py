@@ -70,12 +70,19 @@ def detection_groups(connection_strength, threshold: float = GROUP_THRESHOLD) ->
     Detections in different groups have no plausible link between them: another
     figure's fragment beside the mechanism, a stray letter.
     """
-    from scipy.sparse.csgraph import connected_components
-
     c = np.asarray(connection_strength, float)
-    if not len(c):
-        return np.zeros(0, int)
-    return connected_components(c >= threshold, directed=False)[1]
+    linked = (c >= threshold) | (c >= threshold).T
+    label = np.full(len(c), -1)
+    for seed in range(len(c)):  # a few detections: a flood fill from each unlabelled one, numbered in order
+        if label[seed] >= 0:
+            continue
+        label[seed] = group = label.max() + 1
+        todo = [seed]
+        while todo:
+            new = np.flatnonzero(linked[todo.pop()] & (label < 0))
+            label[new] = group
+            todo.extend(new.tolist())
+    return label
 
 
 def likelihood_scores(candidates, joint_probability, connection_strength, ground_strength=None, *,
