@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import re
 import subprocess
 import sys
@@ -72,7 +73,8 @@ def run_one(figure: Path, tmp: Path) -> dict:
     cmd = [sys.executable, "-m", "mechrec", "recognize", str(figure), "--json", str(out)]
     timed = Path("/usr/bin/time").exists()
     start = time.perf_counter()
-    proc = subprocess.run(["/usr/bin/time", "-v", *cmd] if timed else cmd, capture_output=True, text=True)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # as an installed package
+    proc = subprocess.run(["/usr/bin/time", "-v", *cmd] if timed else cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - start
     if timed:
         m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)

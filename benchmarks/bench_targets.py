@@ -14,7 +14,9 @@ Each row runs alternately with this checkout's ``src`` and the baseline's on
 * ``mechrec recognize`` on the squared-paper photo of ``bench_cliff.py`` (1140x800
   JPEG), wall time and peak memory.
 
-The environment is the caller's, so ``MECHREC_NO_NUMBA`` applies to both sides.
+The environment is the caller's, so ``MECHREC_NO_NUMBA`` applies to both sides, but
+with bytecode caching on (``PYTHONDONTWRITEBYTECODE`` removed): an installed package
+has its ``.pyc`` files, and compiling every module anew costs a command 0.1 s.
 """
 
 from __future__ import annotations
@@ -49,9 +51,16 @@ print(statistics.median(times))
 """
 
 
+def _env(src: Path) -> dict:
+    """The caller's environment with ``src`` on the path and bytecode caching on, as in an installed package."""
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
 def _timed(cmd: list[str], src: Path) -> tuple[float, float]:
     """Wall seconds and peak resident memory (MB) of ``cmd`` with ``src`` first on the path."""
-    env = {**os.environ, "PYTHONPATH": str(src)}
+    env = _env(src)
     timed = Path("/usr/bin/time").exists()
     start = time.perf_counter()
     proc = subprocess.run(["/usr/bin/time", "-v", *cmd] if timed else cmd, capture_output=True, text=True, env=env)
@@ -91,8 +100,8 @@ def main() -> None:
         for k in range(1 if row == "in-process" else args.repeats):
             for name in (list(trees) if k % 2 == 0 else list(trees)[::-1]):
                 if row == "in-process":
-                    env = {**os.environ, "PYTHONPATH": str(trees[name])}
-                    out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True).stdout
+                    out = subprocess.run(cmd, capture_output=True, text=True, env=_env(trees[name]),
+                                         check=True).stdout
                     results[row][name].append((float(out.split()[-1]), float("nan")))
                 else:
                     results[row][name].append(_timed(cmd, trees[name]))
