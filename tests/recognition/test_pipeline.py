@@ -207,3 +207,16 @@ def test_large_image_is_downscaled_with_coordinates_in_original_pixels(tmp_path,
     scaled = ann.mechanism.positions * 4.0
     d = np.hypot(*(scaled[:, None] - rec.detections.xy[None]).transpose(2, 0, 1)).min(axis=1)
     assert np.median(d) < 40
+
+
+def test_a_figure_drawn_light_on_dark_is_recognised_as_its_light_paper_print():
+    """A dark-themed screenshot: the negative of a rendered figure gives the same detections and candidates."""
+    from mechrec.recognition import recognize_array
+
+    image, ann = render_example("four-bar", style="colour", rng=5, width=800, height=600)
+    light = (np.asarray(image, np.float32) + 1) / 256  # k / 256: 1 - (1 - v) is v exactly
+    on_dark = recognize_array((255 - np.asarray(image, np.float32)) / 256, rng=0)
+    on_light = recognize_array(light, rng=0)
+    np.testing.assert_array_equal(on_dark.detections.xy, on_light.detections.xy)
+    assert [c.mechanism for c in on_dark.candidates] == [c.mechanism for c in on_light.candidates]
+    assert first_match([c.mechanism for c in on_dark.candidates], ann.mechanism) == 1

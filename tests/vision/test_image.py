@@ -47,7 +47,7 @@ def test_transparent_pixels_become_paper(tmp_path):
 def test_gif_first_frame(tmp_path):
     frames = [Image.fromarray(np.full((16, 16), v, np.uint8)) for v in (0, 255)]
     frames[0].save(tmp_path / "a.gif", save_all=True, append_images=frames[1:])
-    assert ink_gray(load_image(tmp_path / "a.gif")).max() < 0.1
+    assert load_image(tmp_path / "a.gif").max() < 0.1
 
 
 def test_exif_orientation_is_honoured(tmp_path):
@@ -97,11 +97,30 @@ def test_ink_gray_keeps_coloured_ink_dark_where_luminance_fades_it():
     assert luminance(yellowish).min() > 0.85  # what a plain conversion would give
 
 
-def test_ink_gray_is_the_minimum_over_the_first_three_channels():
+def test_ink_gray_is_the_minimum_over_the_first_three_channels_on_light_paper():
     rng = np.random.default_rng(0)
     for channels in (1, 2, 3, 4):
-        image = rng.random((5, 7, channels)).astype(np.float32)
+        image = (0.45 + 0.55 * rng.random((5, 7, channels))).astype(np.float32)
         np.testing.assert_array_equal(ink_gray(image), image[..., :3].min(axis=2))
+
+
+def test_ink_gray_reads_a_page_dark_in_every_channel_inverted():
+    """Light or coloured ink on a black page comes out dark on light, as the same drawing on white paper."""
+    rng = np.random.default_rng(1)
+    # values k / 256, so that 1 - (1 - v) is v exactly
+    page = rng.integers(116, 257, (40, 60, 3)).astype(np.float32) / 256  # a light page, ink of every colour
+    page[5:9] = rng.integers(0, 257, (4, 60, 3)) * np.array([1, 0.25, 0.25], np.float32) // 1 / 256  # reddish ink
+    np.testing.assert_array_equal(ink_gray(1.0 - page), ink_gray(page))  # its negative reads the same
+    np.testing.assert_array_equal(ink_gray(1.0 - page[..., 0]), ink_gray(page[..., 0]))  # so does a gray one
+    dark = np.zeros((40, 60, 3), np.float32)
+    dark[10:12, 5:55] = [1.0, 1.0, 0.0]  # a yellow line on black
+    dark[20:23, 5:55] = [0.1, 0.2, 0.9]  # a blue one
+    gray = ink_gray(dark)
+    assert gray[0, 0] == 1.0 and gray[10, 20] == 0.0 and gray[21, 20] < 0.15
+    # a page with much ink but a light median pixel is left as it is: only the page decides
+    inked = np.ones((40, 60, 3), np.float32)
+    inked[:18] = 0.0
+    np.testing.assert_array_equal(ink_gray(inked), inked.min(axis=2))
 
 
 def test_paper_normalize_stretches_faint_scans_and_leaves_blank_pages_blank():

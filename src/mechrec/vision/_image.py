@@ -130,12 +130,24 @@ def _maybe_gray(rgb: np.ndarray) -> np.ndarray:
     return rgb
 
 
+DARK_PAGE = 0.5
+"""Median brightness below which, in every channel, a page is read as drawn light on dark (default 0.5)."""
+
+
 def ink_gray(image: np.ndarray) -> np.ndarray:
     """Grayscale that keeps coloured ink dark: the minimum over the channels.
 
     A luminance conversion maps pure red ink to 0.30 and pure yellow to 0.89, so
     coloured links fade; the channel minimum maps every saturated colour to dark and
     white paper to 1, which is what HOG and the geodesic cost need.
+
+    A page whose median pixel is darker than :data:`DARK_PAGE` in every channel (a
+    dark-themed simulator, plot or CAD view: light or coloured ink on black) is read
+    inverted, ``1 -`` the maximum over the channels, so its ink is dark on light paper
+    too. Light paper has a bright median pixel however much ink it carries, since line
+    drawings are mostly paper. (Pins drawn darker than a dark page then come out
+    lighter than it; reading every pixel by its distance from the paper colour instead
+    did worse on the real set's dark figures, ``docs/real/``.)
 
     Parameters
     ----------
@@ -153,9 +165,18 @@ def ink_gray(image: np.ndarray) -> np.ndarray:
         out = image[..., 0].copy()
         for k in range(1, min(image.shape[2], 3)):
             np.minimum(out, image[..., k], out=out)
+        if out.size and np.median(out[::4, ::4]) < DARK_PAGE:
+            top = image[..., 0].copy()
+            for k in range(1, min(image.shape[2], 3)):
+                np.maximum(top, image[..., k], out=top)
+            if np.median(top[::4, ::4]) < DARK_PAGE:  # dark in every channel: read inverted
+                np.subtract(np.float32(1.0), top, out=top)
+                return top
         return out
     if image.ndim != 2:
         raise ValueError(f"expected a (H, W) or (H, W, C) image, got shape {image.shape}")
+    if image.size and np.median(image[::4, ::4]) < DARK_PAGE:
+        return np.float32(1.0) - image
     return image
 
 
