@@ -14,12 +14,12 @@ from mechrec.recognition import recognize_image
 
 REAL = Path(__file__).resolve().parents[2] / "data" / "real"
 RANK_1 = ["birglen-fourbar-gui-old", "chebyshevlinkage-anim-b", "chebyshevlinkage-scheme",
-          "exudyn-open-closed-loop-fourbar", "fourbarvis-screenshot", "g36maid-fourbar-demo", "hiroloquy-jansen-oneleg-000",
-          "levers-lambda-b",
-          "modelica-planarloops", "moorepants-holonomic-four-bar-plot", "pmksweb-click-fourbar",
-          "robincpc-fourbarinfo", "siliconwit-fourbar-space-120", "siliconwit-fourbar-space-60",
-          "siliconwit-toggle-clamp", "vlfourbar-acccg", "vlfourbar-grashof", "vlfourbar-position",
-          "vlnongrashof-chebyshev", "vlnongrashof-pos3"]
+          "exudyn-open-closed-loop-fourbar", "fourbarvis-screenshot", "g36maid-fourbar-demo",
+          "hiroloquy-jansen-oneleg-000", "levers-lambda-b", "modelica-planarloops",
+          "moorepants-holonomic-four-bar-plot", "pmksweb-click-fourbar", "robincpc-fourbarinfo",
+          "siliconwit-fourbar-space-120", "siliconwit-fourbar-space-60", "siliconwit-toggle-clamp",
+          "vlfourbar-acccg", "vlfourbar-grashof", "vlfourbar-position", "vlnongrashof-chebyshev",
+          "vlnongrashof-pos3"]
 
 
 @pytest.mark.parametrize("stem", RANK_1)
