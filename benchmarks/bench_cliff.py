@@ -23,15 +23,12 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
-import re
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import installed_env, timed_command
 
 ROOT = Path(__file__).resolve().parents[1]
 LIMIT_S, LIMIT_MB = 3.0, 600.0
@@ -71,18 +68,7 @@ def run_one(figure: Path, tmp: Path) -> dict:
     out = tmp / "result.json"
     out.unlink(missing_ok=True)
     cmd = [sys.executable, "-m", "mechrec", "recognize", str(figure), "--json", str(out)]
-    timed = Path("/usr/bin/time").exists()
-    start = time.perf_counter()
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # as an installed package
-    proc = subprocess.run(["/usr/bin/time", "-v", *cmd] if timed else cmd, capture_output=True, text=True, env=env)
-    wall = time.perf_counter() - start
-    if timed:
-        m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)
-        rss = int(m.group(1)) / 1024 if m else float("nan")
-    else:
-        import resource
-
-        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    wall, rss, proc = timed_command(cmd, env=installed_env())
     row = {"figure": figure.name, "wall_s": wall, "rss_mb": rss, "status": proc.returncode}
     if out.exists():
         rec = json.loads(out.read_text())

@@ -22,18 +22,18 @@ has its ``.pyc`` files, and compiling every module anew costs a command 0.1 s.
 from __future__ import annotations
 
 import argparse
-import os
-import re
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _timing import installed_env, timed_command  # noqa: E402
+
 SRC = HERE.parent / "src"
 TARGETS = {"help": 0.25, "command": 0.8, "in-process": 0.4, "photo": 2.0}
 
@@ -53,22 +53,15 @@ print(statistics.median(times))
 
 def _env(src: Path) -> dict:
     """The caller's environment with ``src`` on the path and bytecode caching on, as in an installed package."""
-    env = {**os.environ, "PYTHONPATH": str(src)}
-    env.pop("PYTHONDONTWRITEBYTECODE", None)
-    return env
+    return installed_env(PYTHONPATH=str(src))
 
 
 def _timed(cmd: list[str], src: Path) -> tuple[float, float]:
     """Wall seconds and peak resident memory (MB) of ``cmd`` with ``src`` first on the path."""
-    env = _env(src)
-    timed = Path("/usr/bin/time").exists()
-    start = time.perf_counter()
-    proc = subprocess.run(["/usr/bin/time", "-v", *cmd] if timed else cmd, capture_output=True, text=True, env=env)
-    wall = time.perf_counter() - start
+    wall, rss, proc = timed_command(cmd, env=_env(src))
     if proc.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(cmd)} failed with {src}:\n{proc.stderr[-2000:]}")
-    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr) if timed else None
-    return wall, (int(m.group(1)) / 1024 if m else float("nan"))
+    return wall, rss
 
 
 def main() -> None:
@@ -76,7 +69,6 @@ def main() -> None:
     ap.add_argument("--baseline", type=Path, required=True, help="the other checkout's src directory")
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
-    sys.path.insert(0, str(HERE))
     from bench_cliff import squared_paper_photo
     from PIL import Image
 

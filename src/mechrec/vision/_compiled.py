@@ -4,7 +4,7 @@ Each returns exactly what the code it replaces returns (the tests compare them):
 least-cost search adds and multiplies the same float64 numbers as
 ``skimage.graph.MCP_Geometric`` and, like any Dijkstra search, settles each pixel at
 the least of its neighbours' settled costs plus the step, so the order in which ties
-are settled changes no value; the polar sampling does the bilinear arithmetic of
+are settled changes no value; the bilinear kernel does the arithmetic of
 :func:`mechrec.vision._bilinear.bilinear` point by point instead of array by array.
 """
 
@@ -16,12 +16,11 @@ import numpy as np
 
 from mechrec.model import _compiled
 
-KERNELS = ("_rim_search", "_bilinear_inside")
 _jitted: dict = {}
 
 
 def kernel(name: str):
-    """The compiled form of ``name`` (one of :data:`KERNELS`); only when :func:`_compiled.available`."""
+    """The compiled form of this module's function ``name`` (compiled on first use); only when :func:`available`."""
     if name not in _jitted:
         import numba
 
