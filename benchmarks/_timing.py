@@ -19,8 +19,8 @@ def median_time(fn, repeats: int) -> float:
 def installed_env(**extra: str) -> dict:
     """This environment with bytecode caching on, as an installed package has it, and ``extra`` set.
 
-    This workplace's shell sets ``PYTHONDONTWRITEBYTECODE``, which makes every command
-    compile the project's modules anew (about 0.1 s).
+    A shell that sets ``PYTHONDONTWRITEBYTECODE`` makes every command compile the
+    project's modules anew (about 0.1 s).
     """
     import os
 

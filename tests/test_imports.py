@@ -52,5 +52,6 @@ def test_one_figure_commands_leave_numba_unloaded_unless_asked(command, env, num
             f"    main([{command!r}, {str(figure)!r}, '--json', {str(tmp_path / 'out.json')!r}])")
     loaded = _loaded(code)
     assert ("numba" in loaded) == numba
-    assert not {"networkx", "scipy.sparse.csgraph", "matplotlib", "sklearn"} & loaded  # not on one figure's path
+    # not on one figure's path (scipy.ndimage alone costs a command 0.15-0.23 s: mechrec.vision._filters)
+    assert not {"networkx", "scipy.sparse.csgraph", "scipy.ndimage", "matplotlib", "sklearn"} & loaded
     assert json.loads((tmp_path / "out.json").read_text())

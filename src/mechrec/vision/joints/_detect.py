@@ -156,14 +156,14 @@ def mean_shift_maxima(heat: HeatMap, *, min_strength: float = 0.0, max_iter: int
         Highest heat within the kernel around each mode.
     radius : (n,) ndarray
     """
-    from scipy.ndimage import maximum_filter
+    from mechrec.vision._filters import maximum_filter3
 
     hm = heat.strength
     empty = (np.zeros((0, 2)), np.zeros(0), np.zeros(0))
     positive = hm > min_strength
     if not positive.any():
         return empty
-    peaks = positive & (hm == maximum_filter(hm, size=3, mode="constant", cval=_FLOOR))
+    peaks = positive & (hm == maximum_filter3(hm, _FLOOR))
     py, px = np.nonzero(peaks)
     if len(py) > max_seeds:
         top = np.sort(np.argsort(-hm[py, px], kind="stable")[:max_seeds])

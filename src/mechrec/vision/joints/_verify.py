@@ -222,9 +222,8 @@ PIN_COVERAGE = 0.75
 def _coverage(gray: np.ndarray, pts: np.ndarray, scale: float, step: float = 0.5, angles: int = 48):
     """Radii ``(m,)`` up to ``3 * scale`` and, per point and radius, the share of
     ``angles`` directions that find ink (gray below one half) within half a pixel, ``(n, m)``."""
-    from scipy.ndimage import maximum_filter1d
-
     from mechrec.vision._bilinear import bilinear
+    from mechrec.vision._filters import maximum_filter1d
 
     pts = np.asarray(pts, float).reshape(-1, 2)
     rho = np.arange(0.0, 3.0 * scale + step, step)

@@ -39,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mechrec.vision._filters import fill_holes, fill_thin_holes, square_dilation
 from mechrec.vision.links._connections import (
     ConnectionSettings,
-    _fill_thin_holes,
     _frame,
     _lighten,
     _min_pool,
@@ -110,8 +110,6 @@ def pair_features(
     (N,), the probability that each detection is a joint, in place of the strength
     (it lightens the joints' patches, as in §3.1.2); columns :data:`FEATURE_NAMES`.
     """
-    from scipy import ndimage as ndi
-
     settings = ConnectionSettings() if settings is None else settings
     xy = np.asarray(xy, float).reshape(-1, 2)
     n = len(xy)
@@ -129,13 +127,13 @@ def pair_features(
     f, pts, rd, r = _frame(gray, xy, radius, settings)
     cost = _min_pool(cost_full, f)
     ink0 = cost < 0.5
-    filled = _fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
-    enclosed = ndi.binary_fill_holes(ink0)
+    filled = fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
+    enclosed = fill_holes(ink0)
     band = max(1, round(0.5 * r))
     maps = {
         "raw": 1.0 - cost,
         "filled": filled.astype(float),
-        "band": ndi.grey_dilation(filled.astype(float), footprint=np.ones((2 * band + 1,) * 2, bool)),
+        "band": square_dilation(filled.astype(float), band),
         "enclosed": enclosed.astype(float),
     }
     for name in maps:

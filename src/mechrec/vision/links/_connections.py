@@ -41,6 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 from skimage.graph import MCP_Geometric
 
+from mechrec.vision._bilinear import bilinear
+from mechrec.vision._filters import fill_thin_holes, square_erosion
+
 
 @dataclass(frozen=True)
 class ConnectionSettings:
@@ -230,25 +233,6 @@ def geodesic_times(
     return tau
 
 
-def _fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
-    """Fill enclosed paper regions thinner than ``max_half_width`` (bar interiors).
-
-    Links drawn as outlined bars enclose a thin strip of paper; filling it makes the
-    bar solid. Wide enclosed regions (a mechanism's own loop closed by a drawn base
-    line, an outlined plate) stay paper.
-    """
-    from scipy import ndimage as ndi
-
-    holes = ndi.binary_fill_holes(ink) & ~ink
-    if not holes.any():
-        return ink
-    labels, n = ndi.label(holes)
-    depth = ndi.distance_transform_edt(holes)
-    deepest = ndi.maximum(depth, labels, index=np.arange(1, n + 1))
-    thin = np.concatenate([[False], np.asarray(deepest) <= max_half_width])
-    return ink | thin[labels]
-
-
 def line_coverage(
     gray: np.ndarray,
     xy: np.ndarray,
@@ -267,18 +251,18 @@ def line_coverage(
     outlines become solid), other joints' discs lightened, and a tolerance band of
     ``band`` pin radii (a min filter) so slightly bent or offset strokes count.
     """
-    from scipy import ndimage as ndi
-
     n = len(np.asarray(xy).reshape(-1, 2))
     out = np.zeros((n, n))
     if n < 2:
         return out
     f, pts, rd, r = _frame(gray, xy, radius, settings)
     cost = _min_pool(cost_image(gray, gamma=1.0), f)
-    ink = _fill_thin_holes(cost < 0.5, max_half_width=settings.fill_width * r)
+    # bars drawn as outlines enclose a thin strip of paper: filled, they are solid; wide enclosed
+    # regions (a loop closed by a drawn base line, an outlined plate) stay paper
+    ink = fill_thin_holes(cost < 0.5, max_half_width=settings.fill_width * r)
     cost = np.where(ink, np.minimum(cost, 0.0), cost)
     band = max(1, round(settings.band * r))
-    cost = ndi.grey_erosion(cost, footprint=np.ones((2 * band + 1, 2 * band + 1), bool))
+    cost = square_erosion(cost, band)
     cost = _lighten(cost, pts, rd, strength, settings.light_gain)
     for i in range(n - 1):
         for j in range(i + 1, n):
@@ -288,7 +272,7 @@ def line_coverage(
                 continue
             t = np.linspace(rd[i] / d, 1 - rd[j] / d, max(4, int(d - rd[i] - rd[j])))
             line = pts[i] + t[:, None] * (pts[j] - pts[i])
-            vals = ndi.map_coordinates(cost, [line[:, 1], line[:, 0]], order=1, mode="nearest")
+            vals = bilinear(cost, line[:, 1], line[:, 0], mode="nearest")
             out[i, j] = out[j, i] = float(np.mean(1.0 - np.clip(vals, 0.0, 1.0)))
     return out
 
