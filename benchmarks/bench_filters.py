@@ -52,6 +52,24 @@ def _scipy_thin_holes(ink, width):
     return ink | np.concatenate([[False], np.asarray(deepest) <= width])[labels]
 
 
+def _operations(cost, ink, width, band) -> dict:
+    """Each operation of one working image: its NumPy and its scipy.ndimage call."""
+    from scipy import ndimage as ndi
+
+    from mechrec.vision import _filters as F
+
+    box = np.ones((2 * band + 1,) * 2, bool)
+    return {
+        f"thin holes ({ink.shape[1]}x{ink.shape[0]})": (lambda: F.fill_thin_holes(ink, width),
+                                                        lambda: _scipy_thin_holes(ink, width)),
+        "fill holes": (lambda: F.fill_holes(ink), lambda: ndi.binary_fill_holes(ink)),
+        f"square erosion, half {band}": (lambda: F.square_erosion(cost, band),
+                                         lambda: ndi.grey_erosion(cost, footprint=box)),
+        "3x3 maximum": (lambda: F.maximum_filter3(cost, -1.0),
+                        lambda: ndi.maximum_filter(cost, size=3, mode="constant", cval=-1.0)),
+    }
+
+
 def _median_pair(ours, theirs, repeats: int) -> tuple[float, float]:
     a, b = [], []
     for _ in range(repeats):
@@ -73,10 +91,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=9)
     args = ap.parse_args()
     from PIL import Image
-    from scipy import ndimage as ndi
 
     from mechrec.synth import render_example
-    from mechrec.vision import _filters as F
     from mechrec.vision._image import ink_gray
 
     plate, _ = render_example("stephenson-ternary-ground", style="plate", rng=8, width=800, height=600)
@@ -87,16 +103,7 @@ def main() -> None:
     print("|---|---|---:|---:|---:|")
     for name, gray in figures.items():
         cost, ink, width, band = _working_image(gray)
-        box = np.ones((2 * band + 1,) * 2, bool)
-        rows = {
-            f"thin holes ({ink.shape[1]}x{ink.shape[0]})": (lambda: F.fill_thin_holes(ink, width),
-                                                            lambda: _scipy_thin_holes(ink, width)),
-            "fill holes": (lambda: F.fill_holes(ink), lambda: ndi.binary_fill_holes(ink)),
-            f"square erosion, half {band}": (lambda: F.square_erosion(cost, band),
-                                             lambda: ndi.grey_erosion(cost, footprint=box)),
-            "3x3 maximum": (lambda: F.maximum_filter3(cost, -1.0),
-                            lambda: ndi.maximum_filter(cost, size=3, mode="constant", cval=-1.0)),
-        }
+        rows = _operations(cost, ink, width, band)
         for op, (ours, theirs) in rows.items():
             a, b = _median_pair(ours, theirs, args.repeats)
             print(f"| {name} | {op} | {a * 1e3:.2f} | {b * 1e3:.2f} | {a / b:.2f} |")
