@@ -76,6 +76,10 @@ class RecognitionSettings:
     ``detection_floor``), however improbable: the smallest linkage has four joints,
     and a figure whose pivots the detector reads faintly would otherwise offer the
     optimizer fewer (``docs/recognition/settings.md``)."""
+    supported_selection: bool = True
+    """Let a detection the probability leaves out, which an ink segment links to a probable
+    joint, take a free place or that of a selected detection no ink links to anything
+    (:mod:`mechrec.recognition._select`, beyond the paper; ``docs/recognition/settings.md``)."""
     learned_links: bool = True
     """Use the model's learned connection classifier (:mod:`mechrec.vision.links._classifier`)
     when it has one; otherwise, or when False, the paper's geodesic time (with the
@@ -173,6 +177,16 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     keep, probability = select_detections(det.strength, calibration=calibration,
                                           max_joints=settings.max_joints, min_probability=settings.min_probability,
                                           min_joints=settings.min_joints)
+    if settings.supported_selection and len(det.xy) > len(keep):
+        from mechrec.recognition._select import supported_selection
+        from mechrec.vision import line_coverage
+        from mechrec.vision.links._classifier import joint_probability
+
+        every = joint_probability(det.strength, calibration=calibration)
+        keep = supported_selection(keep, every, det.xy, det.radius,
+                                   lambda idx: line_coverage(gray, det.xy[idx], every[idx], det.radius[idx]),
+                                   max_joints=settings.max_joints)
+        probability = every[keep]
     xy, strength = det.xy[keep], det.strength[keep]
     gstrength, radius = det.ground_strength[keep], det.radius[keep]
     t1 = time.perf_counter()
