@@ -25,6 +25,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from _timing import installed_env  # noqa: E402
 
+sys.path.insert(0, str(HERE.parent / "tests" / "vision"))
+from test_filters import scipy_thin_holes  # noqa: E402  (the code the NumPy form replaced)
+
 ROOT = HERE.parent
 REAL = ROOT / "data" / "real" / "vlfourbar-grashof.png"
 
@@ -41,17 +44,6 @@ def _working_image(gray: np.ndarray):
     return cost, cost < 0.5, settings.fill_width * r, max(1, round(settings.band * r))
 
 
-def _scipy_thin_holes(ink, width):
-    from scipy import ndimage as ndi
-
-    holes = ndi.binary_fill_holes(ink) & ~ink
-    if not holes.any():
-        return ink
-    labels, n = ndi.label(holes)
-    deepest = ndi.maximum(ndi.distance_transform_edt(holes), labels, index=np.arange(1, n + 1))
-    return ink | np.concatenate([[False], np.asarray(deepest) <= width])[labels]
-
-
 def _operations(cost, ink, width, band) -> dict:
     """Each operation of one working image: its NumPy and its scipy.ndimage call."""
     from scipy import ndimage as ndi
@@ -61,7 +53,7 @@ def _operations(cost, ink, width, band) -> dict:
     box = np.ones((2 * band + 1,) * 2, bool)
     return {
         f"thin holes ({ink.shape[1]}x{ink.shape[0]})": (lambda: F.fill_thin_holes(ink, width),
-                                                        lambda: _scipy_thin_holes(ink, width)),
+                                                        lambda: scipy_thin_holes(ink, width)),
         "fill holes": (lambda: F.fill_holes(ink), lambda: ndi.binary_fill_holes(ink)),
         f"square erosion, half {band}": (lambda: F.square_erosion(cost, band),
                                          lambda: ndi.grey_erosion(cost, footprint=box)),

@@ -15,7 +15,7 @@ from mechrec.vision._filters import (
 )
 
 
-def _scipy_thin_holes(ink, max_half_width):
+def scipy_thin_holes(ink, max_half_width):
     """The code these replaced: enclosed paper regions whose deepest pixel is within the width."""
     holes = ndi.binary_fill_holes(ink) & ~ink
     if not holes.any():
@@ -71,7 +71,7 @@ def test_thin_holes_equal_scipys_on_noise_and_on_outlined_bars():
     for rng, h, w in _images(4):
         ink = rng.random((h, w)) < rng.choice([0.4, 0.55, 0.7])
         for width in (0.0, 0.9, 1.0, 1.5, 2.0, float(rng.uniform(0, 5))):
-            np.testing.assert_array_equal(fill_thin_holes(ink, width), _scipy_thin_holes(ink, width))
+            np.testing.assert_array_equal(fill_thin_holes(ink, width), scipy_thin_holes(ink, width))
     # outlined bars: strips of paper 2 to 9 px wide inside a one-pixel outline, and a wide loop
     ink = np.zeros((80, 120), bool)
     for k, gap in enumerate(range(2, 10)):
@@ -81,6 +81,6 @@ def test_thin_holes_equal_scipys_on_noise_and_on_outlined_bars():
     ink[5, 70:115] = ink[75, 70:115] = ink[5:76, 70] = ink[5:76, 114] = True
     for width in (1.0, 2.5, 3.0, 4.2):
         got = fill_thin_holes(ink, width)
-        np.testing.assert_array_equal(got, _scipy_thin_holes(ink, width))
+        np.testing.assert_array_equal(got, scipy_thin_holes(ink, width))
         assert not got[40, 90]  # the wide loop stays paper
         assert got[4, 30] == (1.0 <= width)  # the two-pixel strip: depth 1
