@@ -76,10 +76,12 @@ class RecognitionSettings:
     ``detection_floor``), however improbable: the smallest linkage has four joints,
     and a figure whose pivots the detector reads faintly would otherwise offer the
     optimizer fewer (``docs/recognition/settings.md``)."""
-    supported_selection: bool = True
+    supported_selection: bool = False
     """Let a detection the probability leaves out, which an ink segment links to a probable
     joint, take a free place or that of a selected detection no ink links to anything
-    (:mod:`mechrec.recognition._select`, beyond the paper; ``docs/recognition/settings.md``)."""
+    (:mod:`mechrec.recognition._select`, beyond the paper). Off by default: on the real
+    folds it raised detector recall 79.4 → 82.2 % and top-5, but lowered top-1 and the
+    ``mech130`` test split (``docs/recognition/settings.md``)."""
     learned_links: bool = True
     """Use the model's learned connection classifier (:mod:`mechrec.vision.links._classifier`)
     when it has one; otherwise, or when False, the paper's geodesic time (with the
