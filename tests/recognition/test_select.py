@@ -61,3 +61,24 @@ def test_nothing_linked_leaves_the_selection_as_it_is():
                                   lambda idx: cov[np.ix_(idx, idx)], max_joints=8,
                                   settings=SupportSettings(reserve=reserve))
         assert (7 in got) == joins
+
+
+def test_on_a_real_plot_the_supported_selection_keeps_the_pin_the_probability_left_out():
+    """``kh-fourbar-sim-000`` (a simulator plot): the detection on its joint 1 has probability
+    0.01, below the selection's 0.04; an ink segment to a probable joint brings it back."""
+    import json
+    from pathlib import Path
+
+    from mechrec.model import load_annotation, match_tolerance
+    from mechrec.recognition._pipeline import RecognitionSettings, prepare
+    from mechrec.vision import load_image
+
+    real = Path(__file__).resolve().parents[2] / "data" / "real"
+    ann = load_annotation(real / "kh-fourbar-sim-000.json")
+    image = load_image(real / json.loads((real / "kh-fourbar-sim-000.json").read_text())["image"])
+    truth, tol = ann.mechanism.positions, match_tolerance(ann.mechanism)
+    found = {}
+    for on in (False, True):
+        xy = prepare(image, settings=RecognitionSettings(supported_selection=on)).xy
+        found[on] = int((np.linalg.norm(xy[:, None] - truth[None], axis=-1).min(axis=0) <= tol).sum())
+    assert found == {False: 3, True: 4}
