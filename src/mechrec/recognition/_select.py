@@ -117,7 +117,7 @@ def supported_selection(keep: np.ndarray, probability: np.ndarray, xy: np.ndarra
             out.append(i)
         else:
             break
-    if sorted(out) == sorted(keep.tolist()):
+    if out == keep.tolist():  # no place was free or freed
         return keep
     out = np.array(out, int)
     return out[np.argsort(-probability[out], kind="stable")]

@@ -68,17 +68,22 @@ def bilinear(image: np.ndarray, ys: np.ndarray, xs: np.ndarray, *, mode: str = "
         # fmax/fmin take NaN to the bound: every index is valid, the edge points are resampled below
         corner = (np.fmin(np.fmax(fy, 0.0), max(h - 2, 0)).astype(np.intp) * w
                   + np.fmin(np.fmax(fx, 0.0), max(w - 2, 0)).astype(np.intp))
-        wy0, wx0 = 1.0 - ty, 1.0 - tx
-        total = 0.0 + (np.take(flat, corner, mode="clip").astype(float) * wy0) * wx0
-        total += (np.take(flat, corner + 1, mode="clip").astype(float) * wy0) * tx
-        total += (np.take(flat, corner + w, mode="clip").astype(float) * ty) * wx0
-        total += (np.take(flat, corner + w + 1, mode="clip").astype(float) * ty) * tx
         part = out[s : s + CHUNK]
-        part[:] = total
+        part[:] = _corner_sum(*(np.take(flat, corner + k, mode="clip") for k in (0, 1, w, w + 1)), ty, tx)
         edge = ~inside
         if edge.any():
             part[edge] = _border(image, y[edge], x[edge], mode, cval)
     return out
+
+
+def _corner_sum(c00, c01, c10, c11, ty, tx) -> np.ndarray:
+    """Scipy's ``order=1`` sum of four corners: float64, weights ``1 - t`` and ``t``, from 0 in its order."""
+    wy0, wx0 = 1.0 - ty, 1.0 - tx
+    total = 0.0 + (c00.astype(float) * wy0) * wx0
+    total += (c01.astype(float) * wy0) * tx
+    total += (c10.astype(float) * ty) * wx0
+    total += (c11.astype(float) * ty) * tx
+    return total
 
 
 def _border(image: np.ndarray, y: np.ndarray, x: np.ndarray, mode: str, cval: float) -> np.ndarray:
@@ -94,11 +99,6 @@ def _border(image: np.ndarray, y: np.ndarray, x: np.ndarray, mode: str, cval: fl
     ty, tx = y - fy, x - fx
     y0, y1 = (np.clip(v, 0, h - 1).astype(np.intp) for v in (fy, fy + 1))
     x0, x1 = (np.clip(v, 0, w - 1).astype(np.intp) for v in (fx, fx + 1))
-    wy0, wx0 = 1.0 - ty, 1.0 - tx
-    total = 0.0 + (image[y0, x0].astype(float) * wy0) * wx0
-    total += (image[y0, x1].astype(float) * wy0) * tx
-    total += (image[y1, x0].astype(float) * ty) * wx0
-    total += (image[y1, x1].astype(float) * ty) * tx
-    out = total.astype(image.dtype)
+    out = _corner_sum(image[y0, x0], image[y0, x1], image[y1, x0], image[y1, x1], ty, tx).astype(image.dtype)
     out[off] = cval if mode == "constant" else np.nan
     return out

@@ -99,7 +99,7 @@ def label4(mask: np.ndarray) -> tuple[np.ndarray, int]:
             break
         root = new
     # number the components in the order of their first run (raster order)
-    first = np.unique(root, return_index=False)
+    first = np.unique(root)
     number = np.zeros(len(row), np.int32)
     number[first] = np.arange(1, len(first) + 1, dtype=np.int32)
     run_label = number[root]
@@ -122,13 +122,19 @@ def _enclosed_paper(ink: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
 
 def fill_holes(ink: np.ndarray) -> np.ndarray:
     """``scipy.ndimage.binary_fill_holes(ink)``: ``ink`` and the paper the border cannot reach (4-connected)."""
-    ink = np.asarray(ink, bool)
-    labels, enclosed, _ = _enclosed_paper(ink)
-    return ink | enclosed[labels]
+    return filled_holes(ink, None)[1]
 
 
 def fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
-    """``ink`` with every enclosed paper region whose deepest pixel is at most ``max_half_width`` from its edge.
+    """``ink`` with every enclosed paper region whose deepest pixel is at most ``max_half_width`` from its edge."""
+    return filled_holes(ink, max_half_width)[0]
+
+
+def filled_holes(ink: np.ndarray, max_half_width: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """``(thin, every)``: ``ink`` with its thin enclosed paper filled, and with all of it (one labelling for both).
+
+    ``thin`` fills every enclosed paper region whose deepest pixel is at most
+    ``max_half_width`` from its edge (``ink`` itself when that is None).
 
     The depth is SciPy's: the Euclidean distance (pixels) from a region's pixel to the
     nearest pixel outside it, ``distance_transform_edt``. A region is deep when some
@@ -140,8 +146,8 @@ def fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
     ink = np.asarray(ink, bool)
     labels, enclosed, _ = _enclosed_paper(ink)
     holes = enclosed[labels]
-    if not holes.any():
-        return ink
+    if max_half_width is None or not holes.any():
+        return ink, ink | holes
     h, w = ink.shape
     reach = int(np.floor(max_half_width)) + 1
     dy = np.arange(-reach, reach + 1)
@@ -160,4 +166,4 @@ def fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
         deep &= (rows[:, cols + half + 1] - rows[:, cols - half]) == 0
     thick = np.zeros(len(enclosed), bool)
     thick[labels[deep]] = True
-    return ink | (holes & ~thick[labels])
+    return ink | (holes & ~thick[labels]), ink | holes

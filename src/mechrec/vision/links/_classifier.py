@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechrec.vision._filters import fill_holes, fill_thin_holes, square_dilation
+from mechrec.vision._filters import filled_holes, square_dilation
 from mechrec.vision.links._connections import (
     ConnectionSettings,
     _frame,
@@ -127,8 +127,7 @@ def pair_features(
     f, pts, rd, r = _frame(gray, xy, radius, settings)
     cost = _min_pool(cost_full, f)
     ink0 = cost < 0.5
-    filled = fill_thin_holes(ink0, max_half_width=settings.fill_width * r)
-    enclosed = fill_holes(ink0)
+    filled, enclosed = filled_holes(ink0, settings.fill_width * r)
     band = max(1, round(0.5 * r))
     maps = {
         "raw": 1.0 - cost,
