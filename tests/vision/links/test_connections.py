@@ -131,3 +131,52 @@ def test_geodesic_times_compiled_and_in_skimage_are_the_same(monkeypatch):
     plain = geodesic_times(gray, xy, strength, 4.0)
     assert compiled.tobytes() == plain.tobytes()
     assert 0 < compiled[0, 1] < compiled[0, 2] <= 1  # a stroke is cheaper than paper: the test can tell them apart
+
+
+def _scattered_marks(size=(600, 640)):
+    """Ten marks spread to a page's corners, joined in pairs (0, 1), (2, 3), ... by short
+    strokes that cross no other: searches that flood the page."""
+    h, w = size
+    gray = np.ones(size, np.float32)
+    left = [(15, 15), (w - 135, 15), (15, h - 15), (w - 135, h - 15), (w // 2 - 60, h // 2)]
+    xy = np.array([p for x, y in left for p in ((x, y), (x + 120, y))], float)
+    for x, y in left:
+        gray[y - 1 : y + 2, x : x + 121] = 0.0
+    return gray, xy
+
+
+def test_searches_over_the_area_limit_run_on_a_coarser_image_within_it(monkeypatch):
+    from mechrec.vision.links import _connections
+
+    gray, xy = _scattered_marks()
+    covered = []
+    plain_search = _connections._rim_times
+
+    def counting(roi, start, rims):
+        covered.append(roi.size)
+        return plain_search(roi, start, rims)
+
+    monkeypatch.setattr(_connections, "_rim_times", counting)
+    full = geodesic_times(gray, xy, np.ones(len(xy)), 2.0, settings=ConnectionSettings(search_area=np.inf))
+    full_area = sum(covered)
+    covered.clear()
+    limited = geodesic_times(gray, xy, np.ones(len(xy)), 2.0, settings=ConnectionSettings(search_area=full_area / 3))
+    assert full_area > 1e6 and 0 < sum(covered) <= full_area / 3
+    # the coarser image still tells the drawn strokes from paper
+    drawn = np.zeros(limited.shape, bool)
+    drawn[np.arange(0, len(xy), 2), np.arange(1, len(xy), 2)] = True
+    upper = np.triu(np.ones(limited.shape, bool), 1)
+    assert limited[drawn].max() < 0.1
+    assert np.median(limited[upper & ~drawn]) > 0.3
+    assert np.abs(limited - full).max() < 0.15
+
+
+def test_the_area_limit_leaves_a_figure_within_it_unchanged():
+    gray, ann = _rendered("four-bar", "schematic", seed=1)
+    xy, r = ann.mechanism.positions, ann.extra["pin_radius"]
+    def tau(limit=None):
+        settings = ConnectionSettings() if limit is None else ConnectionSettings(search_area=limit)
+        return geodesic_times(gray, xy, np.ones(4), r, settings=settings).tobytes()
+
+    assert tau() == tau(np.inf)
+    assert tau() != tau(2e4)

@@ -32,6 +32,10 @@ Two accelerations keep this well under a second for ten joints:
   the source and its partners only, and stops once every partner rim is reached.
 * The cost image is min-pooled to a working resolution where pins are about
   ``work_radius`` pixels across, keeping thin strokes (min keeps ink).
+
+And one limit: the searches of one figure cover at most ``search_area`` pixels. A
+plot whose axis ticks and legend draw pin-like marks in every corner would otherwise
+flood nearly the whole image once per detection (``docs/recognition/settings.md``).
 """
 
 from __future__ import annotations
@@ -73,6 +77,12 @@ class ConnectionSettings:
     """Half-width of the straight-segment tolerance band, pin radii (line feature)."""
     use_line: bool = True
     """Multiply the geodesic strength by the straight-segment coverage (beyond the paper)."""
+    search_area: float = 1.5e6
+    """Most pixels the least-cost searches of one figure may cover, summed over the
+    sources' regions of interest (``inf``: no limit). A figure over it has its geodesic
+    times computed on a coarser working image (the pooling factor times the smallest
+    integer that brings the sum under it): a plot with joint-like marks in all four
+    corners otherwise floods the whole image once per detection."""
 
 
 def _min_pool(gray: np.ndarray, f: int) -> np.ndarray:
@@ -177,6 +187,30 @@ def _rim_times(roi: np.ndarray, start: tuple[int, int], rims: list) -> np.ndarra
     return times
 
 
+def _roi(pts, rd, i, settings, h, w) -> tuple[slice, slice]:
+    """Region of interest of the search from joint ``i``: the bounding box of ``i`` and
+    its partners ``i+1 ...`` grown by ``roi_margin`` of its span and the largest free
+    disc, inside the ``h`` x ``w`` working image."""
+    group = pts[i:]
+    lo, hi = group.min(axis=0), group.max(axis=0)
+    span = max(float((hi - lo).max()), 1.0)
+    margin = settings.roi_margin * span + rd.max() + 2
+    x0, y0 = (np.maximum(lo - margin, 0)).astype(int)
+    x1, y1 = (np.minimum(hi + margin + 1, (w, h))).astype(int)
+    return slice(y0, y1), slice(x0, x1)
+
+
+def search_area(pts: np.ndarray, rd: np.ndarray, settings: ConnectionSettings, h: int, w: int) -> int:
+    """Pixels the least-cost searches of :func:`geodesic_times` may cover: the summed
+    areas of every source's region of interest in an ``h`` x ``w`` working image, for
+    joints ``pts`` (working px) with free-disc radii ``rd``."""
+    area = 0
+    for i in range(len(pts) - 1):
+        ys, xs = _roi(pts, rd, i, settings, h, w)
+        area += (ys.stop - ys.start) * (xs.stop - xs.start)
+    return area
+
+
 def geodesic_times(
     gray: np.ndarray,
     xy: np.ndarray,
@@ -193,25 +227,33 @@ def geodesic_times(
     best path (0 on ink, 1 on paper). Pairs whose discs overlap get 0. Parameters as
     :func:`connection_strengths`; ``cost`` is ``cost_image(gray, gamma=settings.gamma)``
     when the caller has it (default None: computed here; its medians are a good part
-    of the cost of a small figure).
+    of the cost of a small figure). A figure whose searches would cover more than
+    ``settings.search_area`` pixels (:func:`search_area`) is searched on a working
+    image coarser by the smallest integer factor that keeps them within it.
     """
     n = len(np.asarray(xy).reshape(-1, 2))
     tau = np.zeros((n, n))
     if n < 2:
         return tau
     f, pts, rd, _ = _frame(gray, xy, radius, settings)
+    h0, w0 = np.shape(gray)[:2]
+    radius = np.broadcast_to(np.asarray(radius, float), (n,))
+    k = 1  # the coarsening that keeps the searches within settings.search_area
+    while search_area(pts, rd, settings, -(-h0 // (f * k)), -(-w0 // (f * k))) > settings.search_area:
+        if k >= max(h0, w0):
+            break
+        k += 1
+        pts = np.asarray(xy, float).reshape(-1, 2) / (f * k)
+        rd = np.maximum(settings.disc_radius * radius / (f * k), 1.5)
+    f *= k
     base = _min_pool(cost_image(gray, gamma=settings.gamma) if cost is None else cost, f)
     lit = _lighten(base.copy(), pts, rd, strength, settings.light_gain)
     h, w = base.shape
     for i in range(n - 1):
         partners = np.arange(i + 1, n)
-        group = np.vstack([pts[i], pts[partners]])
-        lo, hi = group.min(axis=0), group.max(axis=0)
-        span = max(float((hi - lo).max()), 1.0)
-        margin = settings.roi_margin * span + rd.max() + 2
-        x0, y0 = (np.maximum(lo - margin, 0)).astype(int)
-        x1, y1 = (np.minimum(hi + margin + 1, (w, h))).astype(int)
-        roi = lit[y0:y1, x0:x1].copy()
+        window = _roi(pts, rd, i, settings, h, w)
+        y0, x0 = window[0].start, window[1].start
+        roi = lit[window].copy()
         # The source's disc is free; so is each target's (its lit patch is the same
         # disc), which is why one map per source serves all its pairs.
         sl, m = _disc_mask(roi.shape, pts[i, 1] - y0, pts[i, 0] - x0, rd[i])
