@@ -180,3 +180,9 @@ def test_the_area_limit_leaves_a_figure_within_it_unchanged():
 
     assert tau() == tau(np.inf)
     assert tau() != tau(2e4)
+
+
+@pytest.mark.parametrize("limit", [0.0, -1.0, float("nan")])
+def test_a_search_area_that_admits_no_search_is_refused(limit):
+    with pytest.raises(ValueError, match="search_area"):
+        ConnectionSettings(search_area=limit)

@@ -84,6 +84,10 @@ class ConnectionSettings:
     integer that brings the sum under it): a plot with joint-like marks in all four
     corners otherwise floods the whole image once per detection."""
 
+    def __post_init__(self):
+        if not self.search_area > 0:
+            raise ValueError(f"search_area must be positive, got {self.search_area}")
+
 
 def _min_pool(gray: np.ndarray, f: int) -> np.ndarray:
     """Minimum over each ``f`` x ``f`` tile (the last ones padded by the edge values).
