@@ -131,12 +131,17 @@ def cost_image(gray: np.ndarray, *, gamma: float = 2.0) -> np.ndarray:
     return np.clip((gray - ink) / span, 0.0, 1.0) ** gamma
 
 
-def _frame(gray, xy, radius, settings):
-    """Working resolution: min-pooling factor, joints, free-disc radii (working px)."""
+def _frame(gray, xy, radius, settings, coarsen: int = 1):
+    """Working resolution: min-pooling factor, joints, free-disc radii and pin radius (working px).
+
+    ``coarsen`` multiplies the factor the settings give (default 1): a coarser image for
+    the geodesic searches of a figure over ``settings.search_area``.
+    """
     xy = np.asarray(xy, float).reshape(-1, 2)
     radius = np.broadcast_to(np.asarray(radius, float), (len(xy),))
     h0, w0 = np.shape(gray)[:2]
     f = max(1, int(np.floor(np.median(radius) / settings.work_radius)), int(np.ceil(max(h0, w0) / settings.work_side)))
+    f *= coarsen
     return f, xy / f, np.maximum(settings.disc_radius * radius / f, 1.5), float(np.median(radius)) / f
 
 
@@ -204,10 +209,12 @@ def _roi(pts, rd, i, settings, h, w) -> tuple[slice, slice]:
     return slice(y0, y1), slice(x0, x1)
 
 
-def search_area(pts: np.ndarray, rd: np.ndarray, settings: ConnectionSettings, h: int, w: int) -> int:
+def search_area(gray, xy, radius, settings: ConnectionSettings, coarsen: int = 1) -> int:
     """Pixels the least-cost searches of :func:`geodesic_times` may cover: the summed
-    areas of every source's region of interest in an ``h`` x ``w`` working image, for
-    joints ``pts`` (working px) with free-disc radii ``rd``."""
+    areas of every source's region of interest, on the working image of :func:`_frame`
+    (coarsened by ``coarsen``)."""
+    f, pts, rd, _ = _frame(gray, xy, radius, settings, coarsen)
+    h, w = -(-np.shape(gray)[0] // f), -(-np.shape(gray)[1] // f)
     area = 0
     for i in range(len(pts) - 1):
         ys, xs = _roi(pts, rd, i, settings, h, w)
@@ -239,17 +246,10 @@ def geodesic_times(
     tau = np.zeros((n, n))
     if n < 2:
         return tau
-    f, pts, rd, _ = _frame(gray, xy, radius, settings)
-    h0, w0 = np.shape(gray)[:2]
-    radius = np.broadcast_to(np.asarray(radius, float), (n,))
     k = 1  # the coarsening that keeps the searches within settings.search_area
-    while search_area(pts, rd, settings, -(-h0 // (f * k)), -(-w0 // (f * k))) > settings.search_area:
-        if k >= max(h0, w0):
-            break
+    while k < max(np.shape(gray)[:2]) and search_area(gray, xy, radius, settings, k) > settings.search_area:
         k += 1
-        pts = np.asarray(xy, float).reshape(-1, 2) / (f * k)
-        rd = np.maximum(settings.disc_radius * radius / (f * k), 1.5)
-    f *= k
+    f, pts, rd, _ = _frame(gray, xy, radius, settings, k)
     base = _min_pool(cost_image(gray, gamma=settings.gamma) if cost is None else cost, f)
     lit = _lighten(base.copy(), pts, rd, strength, settings.light_gain)
     h, w = base.shape
