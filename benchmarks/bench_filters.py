@@ -54,7 +54,7 @@ def _operations(cost, ink, width, band) -> dict:
     return {
         f"thin holes ({ink.shape[1]}x{ink.shape[0]})": (lambda: F.fill_thin_holes(ink, width),
                                                         lambda: scipy_thin_holes(ink, width)),
-        "fill holes": (lambda: F.fill_holes(ink), lambda: ndi.binary_fill_holes(ink)),
+        "fill holes": (lambda: F.filled_holes(ink, None)[1], lambda: ndi.binary_fill_holes(ink)),
         f"square erosion, half {band}": (lambda: F.square_erosion(cost, band),
                                          lambda: ndi.grey_erosion(cost, footprint=box)),
         "3x3 maximum": (lambda: F.maximum_filter3(cost, -1.0),

@@ -5,8 +5,8 @@ import pytest
 from scipy import ndimage as ndi
 
 from mechrec.vision._filters import (
-    fill_holes,
     fill_thin_holes,
+    filled_holes,
     label4,
     maximum_filter1d,
     maximum_filter3,
@@ -64,7 +64,7 @@ def test_labels_and_filled_holes_equal_scipys(ink_share):
         expected, m = ndi.label(~ink)
         assert n == m
         np.testing.assert_array_equal(labels, expected)  # the same numbering, raster order
-        np.testing.assert_array_equal(fill_holes(ink), ndi.binary_fill_holes(ink))
+        np.testing.assert_array_equal(filled_holes(ink, None)[1], ndi.binary_fill_holes(ink))
 
 
 def test_thin_holes_equal_scipys_on_noise_and_on_outlined_bars():

@@ -21,10 +21,7 @@ def _window(a: np.ndarray, half: int, axis: int, reduce, pad_mode: str, cval=Non
         return a.copy()
     width = [(0, 0)] * a.ndim
     width[axis] = (half, half)
-    if pad_mode == "constant":
-        padded = np.pad(a, width, mode="constant", constant_values=cval)
-    else:
-        padded = np.pad(a, width, mode=pad_mode)
+    padded = np.pad(a, width, mode=pad_mode, **({"constant_values": cval} if pad_mode == "constant" else {}))
     n = a.shape[axis]
     lead = (slice(None),) * axis
     out = padded[lead + (slice(0, n),)].copy()
@@ -33,11 +30,15 @@ def _window(a: np.ndarray, half: int, axis: int, reduce, pad_mode: str, cval=Non
     return out
 
 
+def _square(a: np.ndarray, half: int, reduce, pad_mode: str = "symmetric", cval=None) -> np.ndarray:
+    """``reduce`` over the ``(2 * half + 1)``-square window of a 2-D array: rows, then columns."""
+    return _window(_window(a, half, 0, reduce, pad_mode, cval), half, 1, reduce, pad_mode, cval)
+
+
 def maximum_filter3(a: np.ndarray, cval: float) -> np.ndarray:
     """``scipy.ndimage.maximum_filter(a, size=3, mode="constant", cval=cval)`` of a 2-D array."""
     a = np.asarray(a)
-    c = a.dtype.type(cval)
-    return _window(_window(a, 1, 0, np.maximum, "constant", c), 1, 1, np.maximum, "constant", c)
+    return _square(a, 1, np.maximum, "constant", a.dtype.type(cval))
 
 
 def maximum_filter1d(a: np.ndarray, size: int, axis: int = -1) -> np.ndarray:
@@ -49,14 +50,12 @@ def maximum_filter1d(a: np.ndarray, size: int, axis: int = -1) -> np.ndarray:
 
 def square_erosion(a: np.ndarray, half: int) -> np.ndarray:
     """``scipy.ndimage.grey_erosion(a, footprint=np.ones((2 * half + 1,) * 2, bool))`` (mode ``reflect``)."""
-    a = np.asarray(a)
-    return _window(_window(a, half, 0, np.minimum, "symmetric"), half, 1, np.minimum, "symmetric")
+    return _square(np.asarray(a), half, np.minimum)
 
 
 def square_dilation(a: np.ndarray, half: int) -> np.ndarray:
     """``scipy.ndimage.grey_dilation(a, footprint=np.ones((2 * half + 1,) * 2, bool))`` (mode ``reflect``)."""
-    a = np.asarray(a)
-    return _window(_window(a, half, 0, np.maximum, "symmetric"), half, 1, np.maximum, "symmetric")
+    return _square(np.asarray(a), half, np.maximum)
 
 
 def label4(mask: np.ndarray) -> tuple[np.ndarray, int]:
@@ -109,20 +108,15 @@ def label4(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return labels, len(first)
 
 
-def _enclosed_paper(ink: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """The paper components of ``ink`` and which of them touch the border: ``(labels, enclosed, n)``."""
+def _enclosed_paper(ink: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The paper components of ``ink`` and which of them the border cannot reach: ``(labels, enclosed)``."""
     labels, n = label4(~ink)
     touches = np.zeros(n + 1, bool)
     for edge in (labels[0], labels[-1], labels[:, 0], labels[:, -1]):
         touches[edge] = True
     enclosed = ~touches
     enclosed[0] = False
-    return labels, enclosed, n
-
-
-def fill_holes(ink: np.ndarray) -> np.ndarray:
-    """``scipy.ndimage.binary_fill_holes(ink)``: ``ink`` and the paper the border cannot reach (4-connected)."""
-    return filled_holes(ink, None)[1]
+    return labels, enclosed
 
 
 def fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
@@ -131,7 +125,8 @@ def fill_thin_holes(ink: np.ndarray, max_half_width: float) -> np.ndarray:
 
 
 def filled_holes(ink: np.ndarray, max_half_width: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """``(thin, every)``: ``ink`` with its thin enclosed paper filled, and with all of it (one labelling for both).
+    """``(thin, every)``: ``ink`` with its thin enclosed paper filled, and with all of it (one labelling for both;
+    ``every`` is ``scipy.ndimage.binary_fill_holes(ink)``, 4-connected paper).
 
     ``thin`` fills every enclosed paper region whose deepest pixel is at most
     ``max_half_width`` from its edge (``ink`` itself when that is None).
@@ -144,7 +139,7 @@ def filled_holes(ink: np.ndarray, max_half_width: float | None) -> tuple[np.ndar
     squared distances that SciPy's transform takes.
     """
     ink = np.asarray(ink, bool)
-    labels, enclosed, _ = _enclosed_paper(ink)
+    labels, enclosed = _enclosed_paper(ink)
     holes = enclosed[labels]
     if max_half_width is None or not holes.any():
         return ink, ink | holes
