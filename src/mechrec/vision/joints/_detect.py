@@ -19,6 +19,7 @@ from mechrec.model import Detections
 from mechrec.vision._image import ink_gray, paper_normalize, rescale
 from mechrec.vision._model import DetectorModel, default_model
 from mechrec.vision.joints._dense import Level, pyramid_scales, resample, score_level
+from mechrec.vision.joints._repeats import RepeatSettings
 
 _FLOOR = -10.0  # heat outside every level's reach
 
@@ -268,7 +269,8 @@ def first_stage(gray: np.ndarray, model: DetectorModel, min_strength: float):
 
 
 def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strength: float = 0.0,
-           return_heat: bool = False, second_stage: bool = True, normalized: bool = False):
+           return_heat: bool = False, second_stage: bool = True, normalized: bool = False,
+           repeats: RepeatSettings | None = RepeatSettings()):
     """Find the joints of a linkage image.
 
     Parameters
@@ -289,6 +291,10 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         ``image`` is already the stretched ink gray of :func:`paper_normalize`
         (as a :class:`TrainingImage`'s ``gray``): it is not stretched again, which
         on faint pages would not be the identity.
+    repeats : RepeatSettings or None
+        With the second stage, also verify the places that repeat a probable
+        detection's glyph (:mod:`mechrec.vision.joints._repeats`); None: only the
+        first stage's candidates.
 
     Returns
     -------
@@ -313,7 +319,13 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
     else:
         from mechrec.vision.joints._verify import verify
 
+        first = (xy, strength, radius)
         xy, strength, ground, radius = verify(work, xy, strength, radius, verifier, ground_at)
+        if repeats is not None:
+            from mechrec.vision.joints._repeats import with_repeats
+
+            xy, strength, ground, radius = with_repeats(work, first, (xy, strength, ground, radius), verifier,
+                                                        ground_at, model.joint_calibration, repeats)
         ok = strength >= min_strength
         xy, strength, ground, radius = xy[ok], strength[ok], ground[ok], radius[ok]
     if shrink < 1:  # report in the caller's pixels (pixel-centre convention)
