@@ -53,37 +53,75 @@ class RepeatSettings:
     misses a few pins, not dozens, and each costs a verification."""
 
 
+def _fast_length(n: int) -> int:
+    """The smallest 5-smooth integer (2^a 3^b 5^c) at least ``n``: a fast FFT length."""
+    best = 1 << max(0, (n - 1).bit_length())
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            q = p35
+            while q < n:
+                q *= 2
+            best = min(best, q)
+            p35 *= 3
+        p5 *= 5
+    return best
+
+
+class _Correlator:
+    """Masked normalised cross-correlation of small templates over one image.
+
+    The image's spectra are computed once, and the masked sums of each distinct mask
+    once (a figure's pins share one radius, so its templates share one mask); each
+    template then costs one forward and one inverse FFT of the padded image size.
+    """
+
+    def __init__(self, image: np.ndarray, pad: int):
+        from numpy.fft import rfft2
+
+        self.image = np.asarray(image, np.float64)
+        h, w = self.image.shape
+        self.shape = (_fast_length(h + pad), _fast_length(w + pad))
+        self.spectrum = rfft2(self.image, self.shape)
+        self.spectrum2 = rfft2(self.image ** 2, self.shape)
+        self._sums: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _corr(self, spectrum, kernel: np.ndarray) -> np.ndarray:
+        from numpy.fft import irfft2, rfft2
+
+        kh, kw = kernel.shape
+        h, w = self.image.shape
+        out = irfft2(spectrum * rfft2(kernel[::-1, ::-1], self.shape), self.shape)
+        return out[kh // 2: kh // 2 + h, kw // 2: kw // 2 + w]
+
+    def ncc(self, template: np.ndarray, mask: np.ndarray, min_contrast: float) -> np.ndarray:
+        """``(H, W)`` in [-1, 1], indexed by the template's centre pixel; places whose
+        masked ink variance is below ``min_contrast`` times the template's are 0."""
+        mask = np.asarray(mask, bool)
+        n = max(int(mask.sum()), 1)
+        t = np.where(mask, template - template[mask].mean(), 0.0)
+        energy = float((t ** 2).sum())
+        if energy <= 0:
+            return np.zeros(self.image.shape)
+        key = mask.tobytes() + bytes(mask.shape)
+        if key not in self._sums:
+            m = mask.astype(float)
+            s1, s2 = self._corr(self.spectrum, m), self._corr(self.spectrum2, m)
+            self._sums[key] = (s1, np.maximum(s2 - s1 ** 2 / n, 0.0))
+        var = self._sums[key][1]
+        num = self._corr(self.spectrum, t)
+        return np.where(var > min_contrast * energy, num / np.sqrt(np.maximum(var * energy, 1e-12)), 0.0)
+
+
 def masked_ncc(image: np.ndarray, template: np.ndarray, mask: np.ndarray, *, min_contrast: float = 0.05) -> np.ndarray:
     """Normalised cross-correlation of ``template`` over ``mask`` at every pixel of ``image``.
 
-    Output ``(H, W)`` in [-1, 1], indexed by the template's centre pixel; places whose
-    masked ink variance is below ``min_contrast`` times the template's are 0.
+    Output ``(H, W)`` in [-1, 1], indexed by the template's centre pixel (odd template
+    sides); places whose masked ink variance is below ``min_contrast`` times the
+    template's are 0.
     """
-    from numpy.fft import irfft2, rfft2
-
-    image = np.asarray(image, float)
-    mask = np.asarray(mask, bool)
-    h, w = image.shape
-    kh, kw = template.shape
-    shape = (h + kh, w + kw)
-    n = max(int(mask.sum()), 1)
-    t = np.where(mask, template - template[mask].mean(), 0.0)
-    energy = float((t ** 2).sum())
-    if energy <= 0:
-        return np.zeros((h, w))
-
-    def corr(spectrum, kernel):
-        out = irfft2(spectrum * rfft2(kernel[::-1, ::-1], shape), shape)
-        return out[kh // 2: kh // 2 + h, kw // 2: kw // 2 + w]
-
-    spectrum = rfft2(image, shape)
-    m = mask.astype(float)
-    s1 = corr(spectrum, m)
-    s2 = corr(rfft2(image ** 2, shape), m)
-    var = np.maximum(s2 - s1 ** 2 / n, 0.0)
-    num = corr(spectrum, t)
-    ok = var > min_contrast * energy
-    return np.where(ok, num / np.sqrt(np.maximum(var * energy, 1e-12)), 0.0)
+    return _Correlator(image, max(template.shape)).ncc(np.asarray(template, float), mask, min_contrast)
 
 
 def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probability: np.ndarray,
@@ -114,12 +152,13 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
     order = np.argsort(-np.asarray(probability, float), kind="stable")
     sources = [i for i in order if probability[i] >= settings.template_probability][:settings.max_templates]
     found = []  # (x, y, similarity, template, radius)
-    shrunk: dict[float, np.ndarray] = {}
+    images: dict[float, np.ndarray] = {}
+    correlators: dict[float, _Correlator] = {}
     for i in sources:
         s = min(1.0, settings.canonical_radius / max(radius[i], 1e-6))
-        g = shrunk.get(s)
-        if g is None:
-            g = shrunk[s] = np.asarray(rescale(gray, s) if s < 1 else gray, float)
+        if s not in images:
+            images[s] = np.asarray(rescale(gray, s) if s < 1 else gray, float)
+        g = images[s]
         rr = radius[i] * s * settings.mask_radius
         half = int(np.ceil(rr)) + 1
         cx, cy = (xy[i] + 0.5) * s - 0.5
@@ -129,7 +168,10 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
         patch = g[iy - half: iy + half + 1, ix - half: ix + half + 1]
         oy, ox = np.mgrid[-half: half + 1, -half: half + 1]
         mask = (ox + ix - cx) ** 2 + (oy + iy - cy) ** 2 <= rr ** 2
-        ncc = masked_ncc(g, patch, mask, min_contrast=settings.min_contrast)
+        if s not in correlators:  # padded for the largest template this scale can hold
+            cap = int(np.ceil(max(radius) * s * settings.mask_radius)) + 1
+            correlators[s] = _Correlator(g, 2 * cap + 1)
+        ncc = correlators[s].ncc(patch, mask, settings.min_contrast)
         peaks = (ncc >= settings.min_similarity) & (ncc == maximum_filter3(ncc, -1.0))
         py, px = np.nonzero(peaks)
         for y, x in zip(py, px, strict=True):
@@ -186,8 +228,10 @@ def with_repeats(gray: np.ndarray, first, verified, verifier, ground_at, calibra
         return verified
     # each repeat enters with the first-stage strength of the candidate its glyph came from
     origin = np.argmin(np.hypot(*(xy[source][:, None, :] - fxy[None]).transpose(2, 0, 1)), axis=1)
+    # verified beside the first stage's candidates, which set the figure's context and pin radius
     vxy, vs, vg, vr = verify(gray, np.vstack([fxy, rxy]), np.concatenate([fstrength, fstrength[origin]]),
-                             np.concatenate([fradius, fradius[origin]]), verifier, ground_at)
+                             np.concatenate([fradius, fradius[origin]]), verifier, ground_at,
+                             only=np.arange(len(fxy), len(fxy) + len(rxy)))
     if not len(vxy):
         return verified
     from_known = np.hypot(*(vxy[:, None, :] - xy[None]).transpose(2, 0, 1)).min(axis=1)

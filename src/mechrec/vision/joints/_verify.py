@@ -414,7 +414,7 @@ def merge(xy: np.ndarray, score: np.ndarray, radius: np.ndarray, reach: float) -
 
 
 def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.ndarray, verifier: Verifier,
-           ground_at):
+           ground_at, *, only: np.ndarray | None = None):
     """Run the second stage on one image's first-stage candidates.
 
     Parameters
@@ -426,6 +426,9 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.nd
     ground_at : callable
         ``ground_at(xy) -> (n,)`` first-stage ground scores at any points; called
         only for the candidates the second stage looks at.
+    only : (k,) int ndarray, optional
+        Indices of the candidates to verify; the others (among those the second stage
+        reads) only set the figure's context and pin radius, as they would beside them.
 
     Returns
     -------
@@ -438,11 +441,16 @@ def verify(gray: np.ndarray, xy: np.ndarray, strength: np.ndarray, radius: np.nd
         return xy.reshape(0, 2), strength, np.zeros(0), radius
     context = context_features(strength, ground_at(xy), radius)
     pin = figure_radius(verifier.radius_rule, gray, xy, strength, radius)
+    if only is not None:
+        chosen = np.isin(keep, only)
+        xy, radius, context = xy[chosen], radius[chosen], context[chosen]
+        if not len(xy):
+            return xy.reshape(0, 2), np.zeros(0), np.zeros(0), radius
+    own = len(xy)
     start, owner = seeds(xy, radius, pin)
     xy, context = start, context[owner]
     radius = np.full(len(xy), pin)
     xy, score = recentre(gray, xy, radius, context, verifier.joint)
-    own = len(keep)
     if len(xy) > own:
         xy, score, radius, context = _with_extra(xy, score, radius, context, owner, own, pin)
     score = score + verifier.shift
