@@ -19,7 +19,7 @@ from mechrec.model import Detections
 from mechrec.vision._image import ink_gray, paper_normalize, rescale
 from mechrec.vision._model import DetectorModel, default_model
 from mechrec.vision.joints._dense import Level, pyramid_scales, resample, score_level
-from mechrec.vision.joints._repeats import RepeatSettings
+from mechrec.vision.joints._repeats import REPEATS, RepeatSettings
 
 _FLOOR = -10.0  # heat outside every level's reach
 
@@ -270,7 +270,7 @@ def first_stage(gray: np.ndarray, model: DetectorModel, min_strength: float):
 
 def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strength: float = 0.0,
            return_heat: bool = False, second_stage: bool = True, normalized: bool = False,
-           repeats: RepeatSettings | None = RepeatSettings()):
+           repeats: RepeatSettings | None = REPEATS):
     """Find the joints of a linkage image.
 
     Parameters

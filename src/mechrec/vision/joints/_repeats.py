@@ -53,6 +53,10 @@ class RepeatSettings:
     misses a few pins, not dozens, and each costs a verification."""
 
 
+REPEATS = RepeatSettings()
+"""The settings recognition detects with (measured in ``docs/real/README.md``)."""
+
+
 def _fast_length(n: int) -> int:
     """The smallest 5-smooth integer (2^a 3^b 5^c) at least ``n``: a fast FFT length."""
     best = 1 << max(0, (n - 1).bit_length())
@@ -162,7 +166,7 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
         rr = radius[i] * s * settings.mask_radius
         half = int(np.ceil(rr)) + 1
         cx, cy = (xy[i] + 0.5) * s - 0.5
-        ix, iy = int(round(cx)), int(round(cy))
+        ix, iy = round(cx), round(cy)
         if iy - half < 0 or ix - half < 0 or iy + half >= g.shape[0] or ix + half >= g.shape[1]:
             continue  # the glyph is cut by the border
         patch = g[iy - half: iy + half + 1, ix - half: ix + half + 1]
