@@ -50,8 +50,8 @@ def main(argv=None):
             gray = paper_normalize(ink_gray(load_image(path)))
             times = {False: [], True: []}
             counts = {}
-            run = {False: lambda: detect(gray, model, min_strength=DETECTION_FLOOR, normalized=True, repeats=None),
-                   True: lambda: detect(gray, model, min_strength=DETECTION_FLOOR, normalized=True)}
+            run = {False: lambda g=gray: detect(g, model, min_strength=DETECTION_FLOOR, normalized=True, repeats=None),
+                   True: lambda g=gray: detect(g, model, min_strength=DETECTION_FLOOR, normalized=True)}
             for on in (False, True):
                 counts[on] = len(run[on]())  # warm
             for _ in range(args.repeats):

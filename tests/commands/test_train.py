@@ -84,3 +84,32 @@ def test_train_adds_real_figures_of_their_own_weight(tmp_path, make_four_bar, ca
     assert main(["train", "--data", str(d), "--real-split", str(tmp_path / "test.json"),
                  "--out", str(tmp_path / "n.npz"), "--no-progress"]) == 2
     assert "--real-split needs --real" in capsys.readouterr().err
+
+
+def test_train_fits_only_the_second_stage_on_a_given_first_stage(tmp_path, make_four_bar, capsys):
+    d = _dataset(tmp_path, make_four_bar)
+    base, again, other = tmp_path / "base.npz", tmp_path / "again.npz", tmp_path / "other.npz"
+    assert main(["train", "--data", str(d), "--out", str(base), "--no-progress", "--seed", "1"]) == 0
+    for out, seed in ((again, "2"), (other, "3")):
+        assert main(["train", "--data", str(d), "--out", str(out), "--no-progress", "--seed", seed,
+                     "--second-stage-from", str(base)]) == 0
+    assert "second stage trained on 3 images, on the first stage" in capsys.readouterr().out
+    mb, ma, mo = (DetectorModel.load(p) for p in (base, again, other))
+    # the first stage and the connection classifier are the base's, bit for bit
+    np.testing.assert_array_equal(ma.joint_weights, mb.joint_weights)
+    np.testing.assert_array_equal(ma.ground_weights, mb.ground_weights)
+    np.testing.assert_array_equal(ma.links.trees.value, mb.links.trees.value)
+    # the second stage is fitted anew: another seed, other trees
+    assert not np.array_equal(ma.verifier.joint.value, mo.verifier.joint.value)
+    assert ma.info["second_stage_training"]["seed"] == 2 and ma.info["joint_windows"] == mb.info["joint_windows"]
+    # a model without a second stage lends none, and the two flags contradict each other
+    paper = tmp_path / "paper.npz"
+    assert main(["train", "--data", str(d), "--out", str(paper), "--no-progress", "--no-second-stage"]) == 0
+    assert main(["train", "--data", str(d), "--out", str(tmp_path / "x.npz"), "--no-progress",
+                 "--second-stage-from", str(paper)]) == 2
+    assert "paper.npz" in capsys.readouterr().err
+    assert main(["train", "--data", str(d), "--out", str(tmp_path / "y.npz"), "--no-progress",
+                 "--second-stage-from", str(base), "--no-second-stage"]) == 2
+    assert main(["train", "--data", str(d), "--out", str(tmp_path / "z.npz"), "--no-progress",
+                 "--second-stage-from", str(tmp_path / "nowhere.npz")]) == 2
+    assert not any((tmp_path / n).exists() for n in ("x.npz", "y.npz", "z.npz"))

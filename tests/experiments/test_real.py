@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -74,10 +75,11 @@ def test_each_fold_is_scored_by_a_model_trained_without_it(tmp_path, monkeypatch
                                                              extra={"conventions": ["line-schematic"]}))
     folds = tmp_path / "folds.json"
     folds.write_text(json.dumps({"sources": {"a": "x/1", "b": "y/1", "c": "z/1"}, "folds": [["a"], ["b", "c"]]}))
-    trained = []
+    trained, bases = [], []
 
     def fake_train(images, **kw):
         trained.append(sorted((im.name, im.weight) for im in images))
+        bases.append(kw.get("base"))
         return DetectorModel.load(default_model_path())
 
     monkeypatch.setattr(stages, "train_detector", fake_train)
@@ -98,6 +100,12 @@ def test_each_fold_is_scored_by_a_model_trained_without_it(tmp_path, monkeypatch
     assert "| all | 3 |" in comparison and "| fold 2 | 2 |" in comparison and "| line-schematic | 3 |" in comparison
     assert comparison.count("→") >= 3 * 5
     assert "## Beside the baseline" in again["table3"].read_text()
+    # fold models that fit only the second stage get the given model to keep the first of
+    assert bases == [None, None]
+    run_vision_folds(data, folds, tmp_path / "second", runs=1, synthetic=synth, workers=0, progress=False,
+                     second_stage_from=default_model_path())
+    assert len(bases) == 4 and all(b is not None for b in bases[2:])
+    np.testing.assert_array_equal(bases[2].joint_weights, DetectorModel.load(default_model_path()).joint_weights)
 
     with pytest.raises(InputError, match="no results"):
         run_vision_folds(data, folds, tmp_path / "x", runs=1, model=default_model_path(), baseline=tmp_path)

@@ -11,7 +11,9 @@ them and the paper's geodesic time (--no-links to skip it). Every stage also see
 blurred, faded, noisy copy of each image (--degraded K for K copies, 0 for none).
 With --real DIR the hand-labelled real figures of DIR (data/real; --real-split to
 keep some out, such as its test part) are trained on as well, each counting
---real-weight times as much as a synthetic image.
+--real-weight times as much as a synthetic image. With --second-stage-from MODEL.npz
+only the second stage is fitted, on MODEL's first stage; MODEL's connection
+classifier is kept.
 Writes an .npz model (no pickles). The same data and seed give the same model. The shipped model was
 trained with
 
@@ -45,6 +47,9 @@ def configure(p):
                    help="train the HOG-SVM stage only (the paper's detector; no connection classifier either)")
     p.add_argument("--no-links", action="store_true",
                    help="no connection classifier (recognition then uses the paper's geodesic strengths)")
+    p.add_argument("--second-stage-from", metavar="MODEL.npz", default=None,
+                   help="keep this model's first stage (HOG-SVM) and connection classifier; fit only the second "
+                        "stage on the images")
     p.add_argument("--degraded", type=integer(0, 10), default=1, metavar="K",
                    help="also train on K blurred, faded, noisy copies of each image (default 1; 0: as drawn only)")
     p.add_argument("--force", action="store_true", help="overwrite MODEL.npz if it exists")
@@ -56,7 +61,7 @@ def run(args) -> int:
     import sys
 
     from mechrec.errors import InputError
-    from mechrec.inputs import read_text
+    from mechrec.inputs import load_detector, read_text
     from mechrec.outputs import check_target, staged
     from mechrec.vision import TrainSettings
     from mechrec.vision._data import load_dataset
@@ -64,6 +69,15 @@ def run(args) -> int:
     out = check_target(args.out, force=args.force, suffixes=(".npz",), what="model file")
     if args.real_split is not None and args.real is None:
         raise InputError("--real-split needs --real DIR", path=args.real_split)
+    base = None
+    if args.second_stage_from is not None:
+        if args.no_second_stage:
+            raise InputError("--second-stage-from fits the second stage; it cannot go with --no-second-stage",
+                             path=args.second_stage_from)
+        base = load_detector(args.second_stage_from)
+        if base.verifier is None:
+            raise InputError("a model without a second stage cannot lend its first stage to one (its "
+                             "candidate threshold and calibration are the second stage's)", path=args.second_stage_from)
     for split in (args.split, args.real_split):
         if split is not None:
             read_text(split, what="split file")  # a binary or unreadable file fails here, named
@@ -82,7 +96,7 @@ def run(args) -> int:
         model = train_detector(images, settings=settings, second_stage=not args.no_second_stage,
                                links=not (args.no_second_stage or args.no_links), degraded=args.degraded,
                                rng=args.seed,
-                               progress=not args.no_progress, info=info)
+                               progress=not args.no_progress, info=info, base=base)
     except ValueError as exc:
         raise InputError(f"cannot train the model: {exc}", path=args.data) from None
     if "links_skipped" in model.info:
@@ -91,10 +105,14 @@ def run(args) -> int:
         model.save(tmp)
         size = tmp.stat().st_size
     real_note = f" ({len(real)} real)" if real else ""
-    print(f"{out}: trained on {len(images)} images{real_note}, {model.info['joint_windows']} joint and "
-          f"{model.info['ground_windows']} ground windows"
-          f"{'' if model.verifier is None else ', second stage'}"
-          f"{'' if model.links is None else ', connection classifier'}, {size / 1024:.0f} KB")
+    if base is not None:
+        print(f"{out}: second stage trained on {len(images)} images{real_note}, on the first stage and connection "
+              f"classifier of {args.second_stage_from}, {size / 1024:.0f} KB")
+    else:
+        print(f"{out}: trained on {len(images)} images{real_note}, {model.info['joint_windows']} joint and "
+              f"{model.info['ground_windows']} ground windows"
+              f"{'' if model.verifier is None else ', second stage'}"
+              f"{'' if model.links is None else ', connection classifier'}, {size / 1024:.0f} KB")
     if model.verifier is not None:
         cal = model.verifier.calibration
         print("joint probability = sigmoid(a*s + b*s/s_max + c): "

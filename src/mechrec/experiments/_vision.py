@@ -609,13 +609,16 @@ def comparison_markdown(frame, diagnosis, base_frame, base_diagnosis, *, baselin
 
 def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, model=None, synthetic=None,
                      synthetic_split=None, real_weight: float = 3.0, degraded: int = 1, scheduler=None,
-                     workers: int = 2, batch_size: int = 10, progress: bool = True, baseline=None) -> dict:
+                     workers: int = 2, batch_size: int = 10, progress: bool = True, baseline=None,
+                     second_stage_from=None) -> dict:
     """Score each fold of a source-split set (:func:`mechrec.experiments._real.read_folds`).
 
     Each fold is scored with a detector trained on the other folds' images plus the
     synthetic training images of ``synthetic`` (a ``mechrec synth`` folder, restricted
     to ``synthetic_split`` when given), each real figure of weight ``real_weight``
-    (:attr:`~mechrec.vision.joints._train.TrainingImage.weight`), saved as
+    (:attr:`~mechrec.vision.joints._train.TrainingImage.weight`) (with
+    ``second_stage_from``, a model file, only the second stage, on that model's first
+    stage and with its connection classifier), saved as
     ``out/fold-K/model.npz`` and reused when present (the missing ones are trained
     ``workers`` at a time, in processes of their own); or, with ``model``, every fold
     with that one model (a model that saw none of the set, such as the shipped one,
@@ -643,8 +646,9 @@ def run_vision_folds(data_dir, folds, out, *, runs: int = 5, seed: int = 0, mode
                 model_path.parent.mkdir(parents=True, exist_ok=True)
                 jobs.append(dict(model_path=model_path, data_dir=data_dir, stems=train, synthetic=synthetic,
                                  synthetic_split=synthetic_split, real_weight=real_weight, degraded=degraded,
-                                 seed=seed, info={"study": "vision", "folds": str(folds), "fold": k,
-                                                  "real_weight": real_weight}))
+                                 seed=seed, base=second_stage_from,
+                                 info={"study": "vision", "folds": str(folds), "fold": k,
+                                       "real_weight": real_weight}))
         _train_folds(jobs, workers=max(1, workers), progress=progress)
     specs, model_of, first = [], {}, 0
     for k, stems in enumerate(parts, start=1):
@@ -689,20 +693,25 @@ def _train_folds(jobs: list[dict], *, workers: int, progress: bool) -> None:
 
 
 def _train_fold(model_path, data_dir, stems, synthetic, synthetic_split, *, real_weight=1.0, degraded, seed,
-                progress, info):
-    """Train both detector stages on real images ``stems`` (of ``real_weight``) plus a synthetic folder's images."""
+                progress, info, base=None):
+    """Train both detector stages on real images ``stems`` (of ``real_weight``) plus a synthetic folder's
+    images; with ``base`` (a model file), only the second stage on that model's first stage."""
     from mechrec.vision._data import annotation_paths, load_training_image
 
     images = [load_training_image(Path(data_dir) / f"{s}.json", weight=real_weight) for s in stems]
     images += [load_training_image(p) for p in annotation_paths(synthetic, synthetic_split)]
-    _train_and_save(model_path, images, degraded=degraded, seed=seed, progress=progress, info=info)
+    _train_and_save(model_path, images, degraded=degraded, seed=seed, progress=progress, info=info, base=base)
 
 
-def _train_and_save(model_path: Path, images, *, degraded, seed, progress, info) -> None:
-    """Train both detector stages and save the model, complete or not at all (a temporary name, renamed)."""
+def _train_and_save(model_path: Path, images, *, degraded, seed, progress, info, base=None) -> None:
+    """Train the detector's stages and save the model, complete or not at all (a temporary name, renamed)."""
     from mechrec.vision._stages import train_detector
 
-    detector = train_detector(images, degraded=degraded, rng=seed, progress=progress, info=info)
+    if base is not None:
+        from mechrec.vision import DetectorModel
+
+        base = DetectorModel.load(base)
+    detector = train_detector(images, degraded=degraded, rng=seed, progress=progress, info=info, base=base)
     tmp = model_path.with_name(".model.tmp.npz")
     detector.save(tmp)
     tmp.replace(model_path)

@@ -8,7 +8,7 @@ import numpy as np
 
 
 def train_detector(images, *, settings=None, second_stage: bool = True, links: bool = True, degraded: int = 0,
-                   rng=None, progress: bool = False, info: dict | None = None):
+                   rng=None, progress: bool = False, info: dict | None = None, base=None):
     """Train the detector model's stages on annotated images.
 
     1. the first stage, HOG + linear SVM with hard-negative mining (the paper's,
@@ -25,6 +25,12 @@ def train_detector(images, *, settings=None, second_stage: bool = True, links: b
     With ``degraded`` > 0 every stage also trains on that many blurred, faded,
     noisy copies of each image (:mod:`mechrec.vision._degrade`), drawn first from
     the generator.
+
+    With ``base`` (a :class:`DetectorModel` with a second stage), only the second
+    stage is fitted, on ``base``'s first stage: the model is ``base`` with that second
+    stage, and ``base``'s connection classifier and everything else kept (the way to
+    teach the verifier real drawings without moving a first stage trained on
+    synthetic ones, ``docs/real/README.md``).
 
     The stages draw from one generator in this order, so a model trained with
     ``links=False`` has the same first two stages as one trained with it (and
@@ -43,6 +49,15 @@ def train_detector(images, *, settings=None, second_stage: bool = True, links: b
 
         images = with_degraded(images, degraded, rng)
         info = {**(info or {}), "degraded_copies": degraded}
+    if base is not None:
+        from mechrec.vision.joints._train_verifier import train_verifier
+
+        verifier = train_verifier(images, base, rng=rng, progress=progress)
+        # the first stage's own record stays; this training is recorded beside it (and the
+        # card, which names the base's version, does not carry over)
+        return dataclasses.replace(base, verifier=verifier, card={},
+                                   info={**base.info, "second_stage_shift": verifier.shift,
+                                         "second_stage_training": info or {}})
     model = train(images, settings=settings, rng=rng, progress=progress, info=info)
     if second_stage:
         from mechrec.vision.joints._train_verifier import train_verifier

@@ -32,6 +32,9 @@ def configure(p):
     p.add_argument("--real-weight", type=number(0, 100, lo_open=True), default=3.0, metavar="W",
                    help="with --folds, when training: how much a real figure counts beside a synthetic one "
                         "(default 3, as mechrec train --real)")
+    p.add_argument("--second-stage-from", default=None, metavar="MODEL.npz",
+                   help="with --folds, when training: keep this model's first stage and connection classifier "
+                        "and fit only each fold's second stage (as mechrec train --second-stage-from)")
     p.add_argument("--held-out", default=None, metavar="FAMILY",
                    help="with a mech130.json split: train on four style families, test on this one")
     p.add_argument("--runs", type=positive, default=None, metavar="R",
@@ -70,9 +73,18 @@ def run(args) -> int:
             raise InputError("--held-out goes with --split, not --folds")
         if args.synthetic is not None and not Path(args.synthetic).is_dir():
             raise InputError("no such dataset folder", path=args.synthetic)
+        if args.second_stage_from is not None:
+            from mechrec.inputs import load_detector
+
+            if load_detector(args.second_stage_from).verifier is None:
+                raise InputError("a model without a second stage cannot lend its first stage to one",
+                                 path=args.second_stage_from)
         info = run_vision_folds(args.data, args.folds, out, runs=args.runs or 5, synthetic=args.synthetic,
-                                synthetic_split=args.synthetic_split, real_weight=args.real_weight, **common)
+                                synthetic_split=args.synthetic_split, real_weight=args.real_weight,
+                                second_stage_from=args.second_stage_from, **common)
     else:
+        if args.second_stage_from is not None:
+            raise InputError("--second-stage-from goes with --folds")
         info = run_vision(args.data, args.split, out, runs=args.runs or 100, held_out=args.held_out, **common)
     for k, v in info["measures"].items():
         print(f"{k}: {v}")
