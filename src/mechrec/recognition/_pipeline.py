@@ -178,7 +178,7 @@ def prepare(image: np.ndarray, *, model=None, settings: RecognitionSettings = Re
     calibration = settings.joint_calibration or model.joint_calibration
     keep, probability = select_detections(det.strength, calibration=calibration,
                                           max_joints=settings.max_joints, min_probability=settings.min_probability,
-                                          min_joints=settings.min_joints)
+                                          min_joints=settings.min_joints, reserve=det.repeated)
     if settings.supported_selection and len(det.xy) > len(keep):
         from mechrec.recognition._select import supported_selection
         from mechrec.vision import line_coverage

@@ -104,11 +104,12 @@ def test_a_pin_the_first_stage_missed_is_found_again_and_verified():
     keep_v = far(vxy, 4 * verified[3].max())
     first = (fxy[keep_f], fs[keep_f], fr[keep_f])
     hidden = tuple(a[keep_v] for a in verified)
-    xy, strength, _, radius = with_repeats(gray, first, hidden, model.verifier, ground_at,
-                                                model.joint_calibration)
+    xy, strength, _, radius, repeated = with_repeats(gray, first, hidden, model.verifier, ground_at,
+                                                     model.joint_calibration)
     found = np.hypot(*(xy - truth[lost]).T)
     assert found.min() <= 3, "the hidden pin repeats the others' glyph and is verified there"
-    assert strength[np.argmin(found)] > 0
+    assert strength[np.argmin(found)] > 0 and repeated[np.argmin(found)]
+    assert repeated.sum() == len(xy) - len(hidden[0])
     # everything that was there is still there, unchanged
     for row in zip(*hidden, strict=True):
         k = int(np.argmin(np.hypot(*(xy - row[0]).T)))

@@ -72,6 +72,20 @@ def test_select_detections_keeps_the_most_probable_above_the_floor():
     assert len(keep) == 0 == len(prob)
 
 
+def test_a_reserve_detection_takes_only_a_free_place():
+    strength = np.array([5.0, 4.0, 4.5, 3.5, -10.0])
+    reserve = np.array([False, False, True, False, True])
+    # three places: the stages' three detections fill them, the more probable repeat waits
+    keep, _ = select_detections(strength, max_joints=3, reserve=reserve)
+    assert list(keep) == [0, 1, 3]
+    assert list(select_detections(strength, max_joints=3)[0]) == [0, 2, 1]  # without the mark it would displace 3
+    # four places: the repeat takes the free one, in its place by probability; an improbable one never
+    keep, prob = select_detections(strength, max_joints=4, reserve=reserve)
+    assert list(keep) == [0, 2, 1, 3] and np.all(np.diff(prob) <= 0)
+    np.testing.assert_array_equal(select_detections(strength, max_joints=4, reserve=np.zeros(5, bool))[0],
+                                  select_detections(strength, max_joints=4)[0])
+
+
 def test_select_detections_keeps_at_least_min_joints():
     strength = np.array([12.0, 11.0, 0.5, -0.1, 0.4, -2.0])
     assert list(select_detections(strength)[0]) == [0, 1]

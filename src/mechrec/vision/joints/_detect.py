@@ -56,6 +56,10 @@ class JointDetections:
     strength: np.ndarray  # (n,)
     ground_strength: np.ndarray  # (n,)
     radius: np.ndarray  # (n,)
+    repeated: np.ndarray | None = None
+    """(n,) bool: found at a repeat of another detection's glyph (:mod:`mechrec.vision.joints._repeats`),
+    which takes only the places the others leave (:func:`~mechrec.vision.links._classifier.select_detections`);
+    None: none was looked for."""
 
     def __len__(self) -> int:
         return len(self.strength)
@@ -314,6 +318,7 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         heat = HeatMap(np.zeros(0), np.zeros(0), np.zeros((0, 0), np.float32), np.zeros((0, 0), int), np.zeros(0))
         return (det, heat) if return_heat else det
     heat, xy, strength, radius, ground_at = stage
+    repeated = None
     if verifier is None:
         ground = ground_at(xy)
     else:
@@ -324,14 +329,16 @@ def detect(image: np.ndarray, model: DetectorModel | None = None, *, min_strengt
         if repeats is not None:
             from mechrec.vision.joints._repeats import with_repeats
 
-            xy, strength, ground, radius = with_repeats(work, first, (xy, strength, ground, radius), verifier,
-                                                        ground_at, model.joint_calibration, repeats)
+            xy, strength, ground, radius, repeated = with_repeats(work, first, (xy, strength, ground, radius),
+                                                                  verifier, ground_at, model.joint_calibration,
+                                                                  repeats)
         ok = strength >= min_strength
         xy, strength, ground, radius = xy[ok], strength[ok], ground[ok], radius[ok]
+        repeated = None if repeated is None else repeated[ok]
     if shrink < 1:  # report in the caller's pixels (pixel-centre convention)
         xy = (xy + 0.5) / shrink - 0.5
         radius = radius / shrink
         heat = HeatMap((heat.ys + 0.5) / shrink - 0.5, (heat.xs + 0.5) / shrink - 0.5, heat.strength, heat.level,
                        heat.radius / shrink)
-    det = JointDetections(xy.reshape(-1, 2), strength, ground, radius)
+    det = JointDetections(xy.reshape(-1, 2), strength, ground, radius, repeated)
     return (det, heat) if return_heat else det

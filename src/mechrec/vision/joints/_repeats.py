@@ -13,7 +13,9 @@ A repeat is a candidate, not a joint: :func:`with_repeats` hands the most alike 
 to the second stage beside the first stage's candidates, each with the first-stage
 strength of the candidate its glyph came from, and keeps what the second stage
 verifies there. Letters, table cells and grid crossings that happen to look like a
-pin are rejected there as they are everywhere else. Measured on the real folds in
+pin are rejected there as they are everywhere else. A verified repeat only takes a
+place among the joints the optimizer reads that the other detections leave free
+(:attr:`JointDetections.repeated`), so it never displaces one of them. Measured on the real folds in
 ``docs/real/README.md``.
 
 Only the glyph's disc is compared, not the links leaving it, which differ from pin to
@@ -217,19 +219,22 @@ def with_repeats(gray: np.ndarray, first, verified, verifier, ground_at, calibra
     Returns
     -------
     xy, strength, ground_strength, radius : the detections, strongest first
+    repeated : (k,) bool ndarray
+        Which of them were found at a repeat.
     """
     from mechrec.vision.joints._verify import verify
     from mechrec.vision.links._classifier import joint_probability
 
     fxy, fstrength, fradius = first
     xy, strength, ground, radius = verified
+    unchanged = (*verified, np.zeros(len(xy), bool))
     if not len(xy) or not len(fxy):
-        return verified
+        return unchanged
     probability = joint_probability(strength, calibration=calibration)
     rxy, _, source = glyph_repeats(gray, xy, radius, probability, np.vstack([xy, fxy]), settings)
     rxy, source = rxy[:settings.max_repeats], source[:settings.max_repeats]
     if not len(rxy):
-        return verified
+        return unchanged
     # each repeat enters with the first-stage strength of the candidate its glyph came from
     origin = np.argmin(np.hypot(*(xy[source][:, None, :] - fxy[None]).transpose(2, 0, 1)), axis=1)
     # verified beside the first stage's candidates, which set the figure's context and pin radius
@@ -237,13 +242,14 @@ def with_repeats(gray: np.ndarray, first, verified, verifier, ground_at, calibra
                              np.concatenate([fradius, fradius[origin]]), verifier, ground_at,
                              only=np.arange(len(fxy), len(fxy) + len(rxy)))
     if not len(vxy):
-        return verified
+        return unchanged
     from_known = np.hypot(*(vxy[:, None, :] - xy[None]).transpose(2, 0, 1)).min(axis=1)
     from_repeat = np.hypot(*(vxy[:, None, :] - rxy[None]).transpose(2, 0, 1)).min(axis=1)
     new = (from_known > settings.separation * vr) & (from_repeat <= 1.5 * vr)
     if not new.any():
-        return verified
+        return unchanged
+    repeated = np.r_[np.zeros(len(xy), bool), np.ones(int(new.sum()), bool)]
     xy, strength = np.vstack([xy, vxy[new]]), np.concatenate([strength, vs[new]])
     ground, radius = np.concatenate([ground, vg[new]]), np.concatenate([radius, vr[new]])
     order = np.argsort(-strength, kind="stable")
-    return xy[order], strength[order], ground[order], radius[order]
+    return xy[order], strength[order], ground[order], radius[order], repeated[order]

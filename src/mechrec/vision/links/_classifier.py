@@ -299,16 +299,31 @@ each value is in ``RecognitionSettings``' docstrings."""
 
 
 def select_detections(strength: np.ndarray, *, calibration=JOINT_CALIBRATION, max_joints: int = 12,
-                      min_probability: float = 0.08, min_joints: int = 0) -> tuple[np.ndarray, np.ndarray]:
+                      min_probability: float = 0.08, min_joints: int = 0,
+                      reserve: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Which detections reach the optimizer: indices (most probable first) and probabilities.
 
     The probability is :data:`JOINT_CALIBRATION`'s; at most ``max_joints`` detections
     with probability at least ``min_probability`` are kept, and never fewer than
     ``min_joints`` (the most probable, however improbable) while there are detections.
+    ``reserve`` ((n,) bool, e.g. :attr:`JointDetections.repeated`) marks detections that
+    take only the places the others leave free, most probable first and at least
+    ``min_probability``: a glyph repeat never displaces a detection of the stages.
     """
     strength = np.asarray(strength, float)
     if not len(strength):
         return np.zeros(0, int), np.zeros(0)
+    if reserve is not None and np.any(reserve):
+        reserve = np.asarray(reserve, bool)
+        main, extra = np.flatnonzero(~reserve), np.flatnonzero(reserve)
+        first, _ = select_detections(strength[main], calibration=calibration, max_joints=max_joints,
+                                     min_probability=min_probability, min_joints=min_joints)
+        prob = joint_probability(strength, calibration=calibration)
+        extra = extra[np.argsort(-prob[extra], kind="stable")]
+        extra = extra[prob[extra] >= min_probability][:max(max_joints - len(first), 0)]
+        keep = np.concatenate([main[first], extra])
+        keep = keep[np.argsort(-prob[keep], kind="stable")]
+        return keep, prob[keep]
     prob = joint_probability(strength, calibration=calibration)
     order = np.argsort(-prob, kind="stable")[:max_joints]
     n = max(int(np.count_nonzero(prob[order] >= min_probability)), min(min_joints, len(order)))

@@ -66,7 +66,7 @@ def image_pairs(img, model, settings: LinkSettings = LinkSettings(), *, return_d
                  normalized=True)
     keep, prob = select_detections(det.strength, calibration=settings.calibration or model.joint_calibration,
                                    max_joints=settings.max_joints, min_probability=settings.min_probability,
-                                   min_joints=settings.min_joints)
+                                   min_joints=settings.min_joints, reserve=det.repeated)
     xy, radius = det.xy[keep], det.radius[keep]
     match = greedy_match(xy, prob, img.joints, tolerance(img.joints))  # detection -> annotated joint or -1
     true = np.nonzero(match >= 0)[0]
