@@ -62,6 +62,17 @@ def load_detector(path):
         raise InputError(f"not a detector model file ({type(exc).__name__})", path=path) from None
 
 
+def load_second_stage_base(path):
+    """The detector model at ``path`` whose first stage a second stage is fitted on
+    (``--second-stage-from``); a model without a second stage is an InputError, since its
+    candidate threshold and calibration are the second stage's."""
+    model = load_detector(path)
+    if model.verifier is None:
+        raise InputError("a model without a second stage cannot lend its first stage to one (its "
+                         "candidate threshold and calibration are the second stage's)", path=path)
+    return model
+
+
 def read_text(path, *, what: str = "file", max_bytes: int = 16 * 1024 * 1024) -> str:
     """The UTF-8 text of ``path`` (a byte-order mark allowed); anything else is an InputError."""
     path = Path(path)

@@ -61,7 +61,7 @@ def run(args) -> int:
     import sys
 
     from mechrec.errors import InputError
-    from mechrec.inputs import load_detector, read_text
+    from mechrec.inputs import load_second_stage_base, read_text
     from mechrec.outputs import check_target, staged
     from mechrec.vision import TrainSettings
     from mechrec.vision._data import load_dataset
@@ -74,10 +74,7 @@ def run(args) -> int:
         if args.no_second_stage:
             raise InputError("--second-stage-from fits the second stage; it cannot go with --no-second-stage",
                              path=args.second_stage_from)
-        base = load_detector(args.second_stage_from)
-        if base.verifier is None:
-            raise InputError("a model without a second stage cannot lend its first stage to one (its "
-                             "candidate threshold and calibration are the second stage's)", path=args.second_stage_from)
+        base = load_second_stage_base(args.second_stage_from)
     for split in (args.split, args.real_split):
         if split is not None:
             read_text(split, what="split file")  # a binary or unreadable file fails here, named

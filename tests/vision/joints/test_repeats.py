@@ -39,15 +39,10 @@ def test_masked_ncc_matches_its_definition():
     assert np.unravel_index(np.argmax(got), got.shape) == (13, 15)
 
 
-def test_fast_length_is_the_smallest_five_smooth_length():
-    def smooth(n):
-        for p in (2, 3, 5):
-            while n % p == 0:
-                n //= p
-        return n == 1
+def test_fast_length_is_scipys_fast_real_length():
+    from scipy.fft import next_fast_len
 
-    for n in range(1, 400):
-        assert _fast_length(n) == next(m for m in range(n, 2 * n + 2) if smooth(m))
+    assert [_fast_length(n) for n in range(1, 3000)] == [next_fast_len(n, real=True) for n in range(1, 3000)]
 
 
 def _page(glyph_at, square_at, ring=5):
@@ -79,6 +74,8 @@ def test_glyph_repeats_finds_the_same_glyph_and_not_another():
     assert len(none) == 0
     strict, _, _ = glyph_repeats(img, xy, np.array([5.0]), np.array([0.9]), xy, RepeatSettings(min_similarity=1.01))
     assert len(strict) == 0
+    few, _, _ = glyph_repeats(img, xy, np.array([5.0]), np.array([0.9]), xy, RepeatSettings(max_repeats=2))
+    np.testing.assert_array_equal(few, got[:2])  # the most alike first
 
 
 def test_a_pin_the_first_stage_missed_is_found_again_and_verified():

@@ -74,11 +74,9 @@ def run(args) -> int:
         if args.synthetic is not None and not Path(args.synthetic).is_dir():
             raise InputError("no such dataset folder", path=args.synthetic)
         if args.second_stage_from is not None:
-            from mechrec.inputs import load_detector
+            from mechrec.inputs import load_second_stage_base
 
-            if load_detector(args.second_stage_from).verifier is None:
-                raise InputError("a model without a second stage cannot lend its first stage to one",
-                                 path=args.second_stage_from)
+            load_second_stage_base(args.second_stage_from)  # an unusable model fails before any training
         info = run_vision_folds(args.data, args.folds, out, runs=args.runs or 5, synthetic=args.synthetic,
                                 synthetic_split=args.synthetic_split, real_weight=args.real_weight,
                                 second_stage_from=args.second_stage_from, **common)

@@ -60,7 +60,11 @@ REPEATS = RepeatSettings()
 
 
 def _fast_length(n: int) -> int:
-    """The smallest 5-smooth integer (2^a 3^b 5^c) at least ``n``: a fast FFT length."""
+    """The smallest 5-smooth integer (2^a 3^b 5^c) at least ``n``: a fast FFT length.
+
+    ``scipy.fft.next_fast_len(n, real=True)`` gives the same (a test says so), but
+    importing ``scipy.fft`` would cost a one-figure command about 0.2 s.
+    """
     best = 1 << max(0, (n - 1).bit_length())
     p5 = 1
     while p5 < best:
@@ -91,7 +95,7 @@ class _Correlator:
         self.shape = (_fast_length(h + pad), _fast_length(w + pad))
         self.spectrum = rfft2(self.image, self.shape)
         self.spectrum2 = rfft2(self.image ** 2, self.shape)
-        self._sums: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._variance: dict[bytes, np.ndarray] = {}  # masked ink variance (times n), per mask
 
     def _corr(self, spectrum, kernel: np.ndarray) -> np.ndarray:
         from numpy.fft import irfft2, rfft2
@@ -111,11 +115,11 @@ class _Correlator:
         if energy <= 0:
             return np.zeros(self.image.shape)
         key = mask.tobytes() + bytes(mask.shape)
-        if key not in self._sums:
+        if key not in self._variance:
             m = mask.astype(float)
             s1, s2 = self._corr(self.spectrum, m), self._corr(self.spectrum2, m)
-            self._sums[key] = (s1, np.maximum(s2 - s1 ** 2 / n, 0.0))
-        var = self._sums[key][1]
+            self._variance[key] = np.maximum(s2 - s1 ** 2 / n, 0.0)
+        var = self._variance[key]
         num = self._corr(self.spectrum, t)
         return np.where(var > min_contrast * energy, num / np.sqrt(np.maximum(var * energy, 1e-12)), 0.0)
 
@@ -132,7 +136,8 @@ def masked_ncc(image: np.ndarray, template: np.ndarray, mask: np.ndarray, *, min
 
 def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probability: np.ndarray,
                   existing: np.ndarray, settings: RepeatSettings = RepeatSettings()):
-    """Places that repeat the glyph of a probable detection, most alike first.
+    """Places that repeat the glyph of a probable detection, most alike first (at most
+    ``settings.max_repeats``).
 
     Parameters
     ----------
@@ -158,13 +163,13 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
     order = np.argsort(-np.asarray(probability, float), kind="stable")
     sources = [i for i in order if probability[i] >= settings.template_probability][:settings.max_templates]
     found = []  # (x, y, similarity, template, radius)
-    images: dict[float, np.ndarray] = {}
-    correlators: dict[float, _Correlator] = {}
+    correlators: dict[float, _Correlator] = {}  # one per working scale
     for i in sources:
         s = min(1.0, settings.canonical_radius / max(radius[i], 1e-6))
-        if s not in images:
-            images[s] = np.asarray(rescale(gray, s) if s < 1 else gray, float)
-        g = images[s]
+        if s not in correlators:  # padded for the largest template this scale can hold
+            cap = int(np.ceil(max(radius) * s * settings.mask_radius)) + 1
+            correlators[s] = _Correlator(rescale(gray, s) if s < 1 else gray, 2 * cap + 1)
+        g = correlators[s].image
         rr = radius[i] * s * settings.mask_radius
         half = int(np.ceil(rr)) + 1
         cx, cy = (xy[i] + 0.5) * s - 0.5
@@ -174,9 +179,6 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
         patch = g[iy - half: iy + half + 1, ix - half: ix + half + 1]
         oy, ox = np.mgrid[-half: half + 1, -half: half + 1]
         mask = (ox + ix - cx) ** 2 + (oy + iy - cy) ** 2 <= rr ** 2
-        if s not in correlators:  # padded for the largest template this scale can hold
-            cap = int(np.ceil(max(radius) * s * settings.mask_radius)) + 1
-            correlators[s] = _Correlator(g, 2 * cap + 1)
         ncc = correlators[s].ncc(patch, mask, settings.min_contrast)
         peaks = (ncc >= settings.min_similarity) & (ncc == maximum_filter3(ncc, -1.0))
         py, px = np.nonzero(peaks)
@@ -186,6 +188,8 @@ def glyph_repeats(gray: np.ndarray, xy: np.ndarray, radius: np.ndarray, probabil
     taken = [tuple(p) for p in np.asarray(existing, float).reshape(-1, 2)]
     out = []
     for x, y, c, i, r in found:
+        if len(out) == settings.max_repeats:
+            break
         if taken:
             pts = np.asarray(taken)
             if np.hypot(pts[:, 0] - x, pts[:, 1] - y).min() < max(settings.separation * r, 8.0):
@@ -232,7 +236,6 @@ def with_repeats(gray: np.ndarray, first, verified, verifier, ground_at, calibra
         return unchanged
     probability = joint_probability(strength, calibration=calibration)
     rxy, _, source = glyph_repeats(gray, xy, radius, probability, np.vstack([xy, fxy]), settings)
-    rxy, source = rxy[:settings.max_repeats], source[:settings.max_repeats]
     if not len(rxy):
         return unchanged
     # each repeat enters with the first-stage strength of the candidate its glyph came from
